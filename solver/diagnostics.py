@@ -1,0 +1,73 @@
+"""Integral quantities for the history (MODEL.md section 9) and probe sampling."""
+
+import numpy as np
+from numba import njit
+
+from .kernels import SUPPORT, kernel_w
+
+
+@njit(cache=True)
+def region_sums(m, x, v, e, region, nregion):
+    """Per region: mass, mass-weighted position, momentum, kinetic and internal energy."""
+    n, dim = x.shape
+    mass = np.zeros(nregion)
+    mx = np.zeros((nregion, dim))
+    mom = np.zeros((nregion, dim))
+    ke = np.zeros(nregion)
+    ie = np.zeros(nregion)
+    for i in range(n):
+        r = region[i]
+        mi = m[i]
+        mass[r] += mi
+        v2 = 0.0
+        for d in range(dim):
+            mx[r, d] += mi * x[i, d]
+            mom[r, d] += mi * v[i, d]
+            v2 += v[i, d] * v[i, d]
+        ke[r] += 0.5 * mi * v2
+        ie[r] += mi * e[i]
+    return mass, mx, mom, ke, ie
+
+
+def history_row(state, nregion):
+    """One history record: totals and per-region values, as a dict of arrays."""
+    mass, mx, mom, ke, ie = region_sums(state.m, state.x, state.v, state.e, state.mat, nregion)
+    return {
+        "time": state.t,
+        "dt": state.dt,
+        "step": state.step,
+        "total_mass": mass.sum(),
+        "total_momentum": mom.sum(axis=0),
+        "kinetic_energy": ke.sum(),
+        "internal_energy": ie.sum(),
+        "total_energy": ke.sum() + ie.sum(),
+        "region_mass": mass,
+        "region_center_of_mass": mx / mass[:, None],
+        "region_momentum": mom,
+        "region_kinetic_energy": ke,
+    }
+
+
+def nearest_particle(x, point):
+    """Index of the particle nearest ``point`` (the particle a Lagrangian probe follows)."""
+    return int(np.argmin(np.sum((x - np.asarray(point)[None, : x.shape[1]]) ** 2, axis=1)))
+
+
+@njit(cache=True)
+def interpolate(x, m, rho, h, values, point, kernel):
+    """SPH estimate ``sum_j (m_j / rho_j) A_j W(|p - x_j|, h_j)`` at a fixed point.
+
+    ``values`` is (N, k); returns k numbers (zeros where no particle reaches the point).
+    """
+    n, dim = x.shape
+    out = np.zeros(values.shape[1])
+    for j in range(n):
+        r2 = 0.0
+        for d in range(dim):
+            dd = point[d] - x[j, d]
+            r2 += dd * dd
+        if r2 < (SUPPORT * h[j]) ** 2:
+            w = m[j] / rho[j] * kernel_w(kernel, np.sqrt(r2), h[j], dim)
+            for k in range(values.shape[1]):
+                out[k] += w * values[j, k]
+    return out

@@ -1,0 +1,185 @@
+"""The SPH pair sums of MODEL.md section 2, in gather form.
+
+One parallel pass over particles ``i`` visits each neighbour ``j`` and accumulates, for
+``i`` only (no write races): the momentum rate, the energy rate, the velocity gradient
+(from which the continuity rate, the strain rate and the spin follow), the neighbour
+count and the largest viscous ``|mu_ij|`` (for the time step). Every pair term is
+antisymmetric (momentum) or symmetric (the rest) in i and j, so the sums conserve mass,
+momentum and energy to round-off.
+
+Vectors and tensors are held in scalars (x and y parts), so the loop allocates nothing;
+in 1D the y parts are zero. Coordinates are ``x[:, :dim]`` with dim 1 or 2.
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from .kernels import SUPPORT, kernel_dw, kernel_w
+from .neighbours import cell_of
+
+
+@njit(cache=True, parallel=True)
+def pair_rates(x, v, m, rho, h, p, csq, sig, strength, continuity, kernel,
+               alpha, beta, eps, lo, size, ncx, ncy, start, order,
+               dv, drho, de, grad, nn, mumax):
+    """Fill the rates of all particles.
+
+    ``sig`` is ``sigma / rho^2`` per particle (N, dim, dim) when ``strength``; otherwise
+    the stress is ``-P I`` and ``sig`` is not read. ``grad`` (N, dim, dim) receives
+    ``G_i^ab = sum_j (m_j/rho_j) (v_j - v_i)^a dW_ij/dx_i^b`` when it has N rows.
+    ``drho`` is written only when ``continuity``.
+    """
+    n, dim = x.shape
+    two_d = dim > 1
+    keep_grad = grad.shape[0] == n
+    for i in prange(n):
+        xi = x[i, 0]
+        yi = x[i, 1] if two_d else 0.0
+        vxi = v[i, 0]
+        vyi = v[i, 1] if two_d else 0.0
+        hi = h[i]
+        rhoi = rho[i]
+        ci = np.sqrt(csq[i])
+        if strength:
+            sxxi = sig[i, 0, 0]
+            sxyi = sig[i, 0, 1] if two_d else 0.0
+            syyi = sig[i, 1, 1] if two_d else 0.0
+        else:
+            sxxi = -p[i] / (rhoi * rhoi)
+            sxyi = 0.0
+            syyi = sxxi
+        ax = 0.0
+        ay = 0.0
+        txx = 0.0
+        txy = 0.0
+        tyx = 0.0
+        tyy = 0.0
+        gxx = 0.0
+        gxy = 0.0
+        gyx = 0.0
+        gyy = 0.0
+        qvisc = 0.0
+        count = 0
+        mmax = 0.0
+        cx, cy = cell_of(xi, yi, lo, size, ncx, ncy)
+        for ky in range(max(cy - 1, 0), min(cy + 2, ncy)):
+            for kx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+                c = ky * ncx + kx
+                for k in range(start[c], start[c + 1]):
+                    j = order[k]
+                    if j == i:
+                        continue
+                    dx = xi - x[j, 0]
+                    dy = yi - x[j, 1] if two_d else 0.0
+                    r2 = dx * dx + dy * dy
+                    hij = 0.5 * (hi + h[j])
+                    rs = SUPPORT * hij
+                    if r2 >= rs * rs:
+                        continue
+                    count += 1
+                    if r2 == 0.0:
+                        continue  # coincident pair: the gradient vanishes by symmetry
+                    r = np.sqrt(r2)
+                    fac = kernel_dw(kernel, r, hij, dim) / r
+                    gx = fac * dx
+                    gy = fac * dy
+                    dvx = vxi - v[j, 0]
+                    dvy = vyi - v[j, 1] if two_d else 0.0
+                    vdotx = dvx * dx + dvy * dy
+                    pij = 0.0
+                    if vdotx < 0.0:
+                        mu = hij * vdotx / (r2 + eps * hij * hij)
+                        cbar = 0.5 * (ci + np.sqrt(csq[j]))
+                        pij = (-alpha * cbar * mu + beta * mu * mu) / (0.5 * (rhoi + rho[j]))
+                        if -mu > mmax:
+                            mmax = -mu
+                    mj = m[j]
+                    if strength:
+                        sxx = sxxi + sig[j, 0, 0]
+                        sxy = sxyi + (sig[j, 0, 1] if two_d else 0.0)
+                        syy = syyi + (sig[j, 1, 1] if two_d else 0.0)
+                    else:
+                        rhoj = rho[j]
+                        sxx = sxxi - p[j] / (rhoj * rhoj)
+                        sxy = 0.0
+                        syy = sxx
+                    ax += mj * ((sxx - pij) * gx + sxy * gy)
+                    ay += mj * (sxy * gx + (syy - pij) * gy)
+                    txx += mj * dvx * gx
+                    txy += mj * dvx * gy
+                    tyx += mj * dvy * gx
+                    tyy += mj * dvy * gy
+                    qvisc += mj * pij * (dvx * gx + dvy * gy)
+                    vj = mj / rho[j]
+                    gxx -= vj * dvx * gx
+                    gxy -= vj * dvx * gy
+                    gyx -= vj * dvy * gx
+                    gyy -= vj * dvy * gy
+        dv[i, 0] = ax
+        if two_d:
+            dv[i, 1] = ay
+        de[i] = -(sxxi * txx + sxyi * (txy + tyx) + syyi * tyy) + 0.5 * qvisc
+        if continuity:
+            drho[i] = -rhoi * (gxx + gyy)
+        if keep_grad:
+            grad[i, 0, 0] = gxx
+            if two_d:
+                grad[i, 0, 1] = gxy
+                grad[i, 1, 0] = gyx
+                grad[i, 1, 1] = gyy
+        nn[i] = count
+        mumax[i] = mmax
+
+
+@njit(cache=True, parallel=True)
+def sum_density(x, m, h, kernel, lo, size, ncx, ncy, start, order, rho):
+    """``rho_i = sum_j m_j W_ij``, self term included (density method ``sum_mW``)."""
+    n, dim = x.shape
+    two_d = dim > 1
+    for i in prange(n):
+        xi = x[i, 0]
+        yi = x[i, 1] if two_d else 0.0
+        hi = h[i]
+        acc = m[i] * kernel_w(kernel, 0.0, hi, dim)
+        cx, cy = cell_of(xi, yi, lo, size, ncx, ncy)
+        for ky in range(max(cy - 1, 0), min(cy + 2, ncy)):
+            for kx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+                c = ky * ncx + kx
+                for k in range(start[c], start[c + 1]):
+                    j = order[k]
+                    if j == i:
+                        continue
+                    dx = xi - x[j, 0]
+                    dy = yi - x[j, 1] if two_d else 0.0
+                    r2 = dx * dx + dy * dy
+                    hij = 0.5 * (hi + h[j])
+                    rs = SUPPORT * hij
+                    if r2 < rs * rs:
+                        acc += m[j] * kernel_w(kernel, np.sqrt(r2), hij, dim)
+        rho[i] = acc
+
+
+@njit(cache=True, parallel=True)
+def count_neighbours(x, h, lo, size, ncx, ncy, start, order, nn):
+    """Number of neighbours ``j != i`` within the pair support ``2 h_ij``."""
+    n, dim = x.shape
+    two_d = dim > 1
+    for i in prange(n):
+        xi = x[i, 0]
+        yi = x[i, 1] if two_d else 0.0
+        hi = h[i]
+        count = 0
+        cx, cy = cell_of(xi, yi, lo, size, ncx, ncy)
+        for ky in range(max(cy - 1, 0), min(cy + 2, ncy)):
+            for kx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+                c = ky * ncx + kx
+                for k in range(start[c], start[c + 1]):
+                    j = order[k]
+                    if j == i:
+                        continue
+                    dx = xi - x[j, 0]
+                    dy = yi - x[j, 1] if two_d else 0.0
+                    rs = SUPPORT * 0.5 * (hi + h[j])
+                    if dx * dx + dy * dy < rs * rs:
+                        count += 1
+        nn[i] = count

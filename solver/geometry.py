@@ -1,0 +1,171 @@
+"""Shapes, transforms and the shared particle lattice (MODEL.md section 8).
+
+A shape is centred at its own origin with its axis along y. A region is a shape moved
+by a sequence of rotations (degrees, about x then y then z) and translations, applied
+in the order written. Membership of a world point is tested by undoing the transforms.
+All regions share one square lattice with points at ``(k + 1/2) * spacing``, so that no
+point falls on a face at a multiple of the spacing (such as y = 0 between two regions).
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Shape:
+    """``kind`` is cylinder, cone, sphere or box; ``params`` holds its dimensions."""
+
+    kind: str
+    params: dict
+
+
+@dataclass(frozen=True)
+class Transform:
+    """``kind`` is ``rotate`` (angles in degrees about x, y, z) or ``translate``."""
+
+    kind: str
+    vector: tuple
+
+
+@dataclass(frozen=True)
+class Placed:
+    """A shape with its transforms, in the world frame."""
+
+    shape: Shape
+    transforms: tuple = field(default=())
+
+
+def rotation_matrix(angles_deg):
+    """Rotation about x, then y, then z (so R = Rz Ry Rx), in 3D."""
+    ax, ay, az = np.radians(np.asarray(angles_deg, dtype=float))
+    cx, sx, cy, sy, cz, sz = np.cos(ax), np.sin(ax), np.cos(ay), np.sin(ay), np.cos(az), np.sin(az)
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    r = rz @ ry @ rx
+    r[np.abs(r) < 1e-15] = 0.0  # quarter turns are exact: no 6e-17 velocity components
+    return r
+
+
+def _affine(transforms, dim):
+    """The composed map ``p -> A p + b`` of a transform sequence, restricted to ``dim``."""
+    a = np.eye(3)
+    b = np.zeros(3)
+    for t in transforms:
+        if t.kind == "rotate":
+            r = rotation_matrix(t.vector)
+            a = r @ a
+            b = r @ b
+        else:
+            b = b + np.asarray(t.vector, dtype=float)
+    return a[:dim, :dim], b[:dim]
+
+
+def rotate_velocity(velocity, transforms, dim):
+    """A region's velocity turned by its rotations (translations leave it alone)."""
+    a, _ = _affine(transforms, dim)
+    return a @ np.asarray(velocity[:dim], dtype=float)
+
+
+def contains_local(shape, p):
+    """Mask of points ``p`` (M, dim), in the shape's own frame, inside the shape."""
+    dim = p.shape[1]
+    kind, q = shape.kind, shape.params
+    if kind == "box":
+        lo = np.asarray(q["lower"], dtype=float)
+        hi = np.asarray(q["upper"], dtype=float)
+        return np.all((p >= lo) & (p <= hi), axis=1)
+    y = p[:, 1]
+    rad = np.abs(p[:, 0])
+    if kind == "sphere":
+        return np.sum(p * p, axis=1) <= q["radius"] ** 2
+    half = 0.5 * q["length"]
+    if kind == "cylinder":
+        return (rad <= q["radius"]) & (np.abs(y) <= half)
+    if kind == "cone":
+        # base of radius R at y = -L/2, apex at y = +L/2
+        allowed = q["radius"] * (half - y) / q["length"]
+        return (np.abs(y) <= half) & (rad <= allowed)
+    raise ValueError(f"unknown shape {kind!r}")
+
+
+def contains(placed, points):
+    """Mask of world points (M, dim) inside a placed shape."""
+    dim = points.shape[1]
+    a, b = _affine(placed.transforms, dim)
+    local = (points - b) @ np.linalg.inv(a).T
+    return contains_local(placed.shape, local)
+
+
+def measure(shape, dim):
+    """Length, area or volume of a shape (exact)."""
+    q = shape.params
+    if shape.kind == "box":
+        return float(np.prod(np.asarray(q["upper"]) - np.asarray(q["lower"])))
+    if dim != 2:
+        raise ValueError(f"shape {shape.kind} needs dimension 2")
+    if shape.kind == "cylinder":
+        return 2.0 * q["radius"] * q["length"]
+    if shape.kind == "cone":
+        return q["radius"] * q["length"]
+    return np.pi * q["radius"] ** 2
+
+
+def _local_bounds(shape, dim):
+    q = shape.params
+    if shape.kind == "box":
+        return np.asarray(q["lower"], dtype=float), np.asarray(q["upper"], dtype=float)
+    if shape.kind == "sphere":
+        r = q["radius"]
+        return -np.full(dim, r), np.full(dim, r)
+    r, half = q["radius"], 0.5 * q["length"]
+    return np.array([-r, -half]), np.array([r, half])
+
+
+def bounds(placed, dim):
+    """Axis-aligned world bounding box of a placed shape."""
+    lo, hi = _local_bounds(placed.shape, dim)
+    corners = np.array(np.meshgrid(*[[lo[k], hi[k]] for k in range(dim)], indexing="ij"))
+    corners = corners.reshape(dim, -1).T
+    a, b = _affine(placed.transforms, dim)
+    world = corners @ a.T + b
+    return world.min(axis=0), world.max(axis=0)
+
+
+def lattice(lo, hi, spacing):
+    """Points ``(k + 1/2) spacing`` of the shared lattice inside the box [lo, hi]."""
+    axes = []
+    for a, b in zip(lo, hi):
+        k0 = int(np.floor(a / spacing - 0.5)) - 1
+        k1 = int(np.ceil(b / spacing - 0.5)) + 1
+        c = (np.arange(k0, k1 + 1) + 0.5) * spacing
+        axes.append(c[(c >= a) & (c <= b)])
+    grid = np.meshgrid(*axes, indexing="ij")
+    return np.stack([g.ravel() for g in grid], axis=1)
+
+
+def fill(regions, dim, spacing, priorities):
+    """Lattice points of every region, each point given to exactly one region.
+
+    Returns ``(points, owner, conflicts)``: ``owner`` indexes ``regions``; a point
+    claimed by several regions goes to the highest priority; ``conflicts`` lists the
+    pairs ``(a, b)`` of equal-priority regions that claim a common point.
+    """
+    boxes = [bounds(r, dim) for r in regions]
+    lo = np.min([b[0] for b in boxes], axis=0)
+    hi = np.max([b[1] for b in boxes], axis=0)
+    points = lattice(lo, hi, spacing)
+    owner = np.full(len(points), -1)
+    best = np.full(len(points), np.iinfo(np.int64).min)
+    conflicts = set()
+    for k, region in enumerate(regions):
+        inside = contains(region, points)
+        clash = inside & (owner >= 0) & (best == priorities[k])
+        for other in np.unique(owner[clash]):
+            conflicts.add((int(other), k))
+        take = inside & (priorities[k] > best)
+        owner[take] = k
+        best[take] = priorities[k]
+    keep = owner >= 0
+    return points[keep], owner[keep], sorted(conflicts)

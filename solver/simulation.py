@@ -1,0 +1,257 @@
+"""Particle state and the time integrator (MODEL.md section 7).
+
+``State`` holds every array a run needs, and nothing a scene does not use: the stress
+arrays have zero rows in a fluid scene, the plastic strain has zero rows unless asked
+for. ``Simulation`` advances a state with kick-drift-kick (velocity Verlet for x and v,
+Heun's trapezoid for rho, e and S), one force evaluation per step. The rates of the last
+evaluation are part of the state, so a state saved between steps restarts bit for bit.
+"""
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+from numba import njit, prange
+
+from . import eos, forces, neighbours, strength
+from .kernels import CUBIC_SPLINE, SUPPORT
+from .materials import SHEAR
+
+
+@dataclass
+class Numerics:
+    """Numerical settings of a run (MODEL.md sections 2 and 7)."""
+
+    dim: int
+    spacing: float
+    kernel: int = CUBIC_SPLINE
+    alpha: float = 1.0
+    beta: float = 2.0
+    eps: float = 0.01
+    cfl: float = 0.3
+    force_factor: float = 0.25
+    h_inp: float = 1.5
+    h_vary: bool = True
+    average_nn: int = 0
+    sum_density: bool = False
+    growth: float = 1.1
+    max_velocity: float = np.inf
+    min_dt: float = 0.0
+
+
+@dataclass
+class State:
+    """Per-particle arrays and the clock. Arrays a scene does not need have zero rows."""
+
+    x: np.ndarray
+    v: np.ndarray
+    rho: np.ndarray
+    e: np.ndarray
+    h: np.ndarray
+    m: np.ndarray
+    mat: np.ndarray
+    S: np.ndarray
+    eps_p: np.ndarray
+    dv: np.ndarray
+    drho: np.ndarray
+    de: np.ndarray
+    dS: np.ndarray
+    grad: np.ndarray
+    p: np.ndarray
+    csq: np.ndarray
+    nn: np.ndarray
+    mumax: np.ndarray
+    t: float = 0.0
+    dt: float = 0.0
+    step: int = 0
+    eos_limited: int = 0
+
+    @classmethod
+    def create(cls, x, v, rho, e, m, mat, *, h, strength, keep_grad, track_plastic):
+        """A state at rest in time with zeroed rates, sized for the physics in use."""
+        n, dim = x.shape
+        ns = n if strength else 0
+        return cls(
+            x=np.ascontiguousarray(x, dtype=np.float64), v=np.ascontiguousarray(v, dtype=np.float64),
+            rho=np.asarray(rho, dtype=np.float64).copy(), e=np.asarray(e, dtype=np.float64).copy(),
+            h=np.asarray(h, dtype=np.float64).copy(), m=np.asarray(m, dtype=np.float64).copy(),
+            mat=np.asarray(mat, dtype=np.int64).copy(),
+            S=np.zeros((ns, dim, dim)), eps_p=np.zeros(n if (strength and track_plastic) else 0),
+            dv=np.zeros((n, dim)), drho=np.zeros(n), de=np.zeros(n), dS=np.zeros((ns, dim, dim)),
+            grad=np.zeros((n if (strength or keep_grad) else 0, dim, dim)),
+            p=np.zeros(n), csq=np.zeros(n), nn=np.zeros(n, dtype=np.int64), mumax=np.zeros(n),
+        )
+
+    def to_dict(self):
+        """Plain dict of arrays and scalars (for restart files)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    @classmethod
+    def from_dict(cls, d):
+        """Inverse of :meth:`to_dict`."""
+        kw = {f.name: np.asarray(d[f.name]) for f in fields(cls)}
+        kw.update(t=float(d["t"]), dt=float(d["dt"]), step=int(d["step"]),
+                  eos_limited=int(d["eos_limited"]))
+        return cls(**kw)
+
+    @property
+    def strength(self):
+        return self.S.shape[0] > 0
+
+
+@njit(cache=True, parallel=True)
+def _axpy(y, a, x, out):
+    """``out = y + a x`` elementwise over flat arrays."""
+    for k in prange(y.shape[0]):
+        out[k] = y[k] + a * x[k]
+
+
+def _update(y, a, x, out):
+    if y.size:
+        _axpy(y.reshape(-1), a, x.reshape(-1), out.reshape(-1))
+
+
+@njit(cache=True)
+def _scan(x, v, rho, e, h, csq, mat, table, mumax, dv, alpha, beta, cfl, cf):
+    """Time step candidate and health in one pass: (dt, max |v|, first non-finite index)."""
+    n, dim = x.shape
+    dt = np.inf
+    vmax2 = 0.0
+    bad = -1
+    for i in range(n):
+        ok = np.isfinite(rho[i]) and np.isfinite(e[i]) and np.isfinite(h[i])
+        v2 = 0.0
+        a2 = 0.0
+        for d in range(dim):
+            ok = ok and np.isfinite(x[i, d]) and np.isfinite(v[i, d]) and np.isfinite(dv[i, d])
+            v2 += v[i, d] * v[i, d]
+            a2 += dv[i, d] * dv[i, d]
+        if not ok:
+            if bad < 0:
+                bad = i
+            continue
+        if v2 > vmax2:
+            vmax2 = v2
+        c = np.sqrt(csq[i])
+        cs = np.sqrt(csq[i] + 4.0 * table[mat[i], SHEAR] / (3.0 * rho[i]))
+        dti = cfl * h[i] / (cs + 1.2 * (alpha * c + beta * mumax[i]))
+        if a2 > 0.0:
+            dti = min(dti, cf * np.sqrt(h[i] / np.sqrt(a2)))
+        dt = min(dt, dti)
+    return dt, np.sqrt(vmax2), bad
+
+
+@njit(cache=True, parallel=True)
+def _smoothing_from_density(m, rho, h_inp, dim, h):
+    for i in prange(m.shape[0]):
+        h[i] = h_inp * (m[i] / rho[i]) ** (1.0 / dim)
+
+
+@njit(cache=True, parallel=True)
+def _steer_smoothing(nn, target, dim, h):
+    """Move h toward ``target`` neighbours: half the estimated change, at most 10 %."""
+    for i in prange(h.shape[0]):
+        ratio = (target / max(nn[i], 1)) ** (1.0 / dim)
+        h[i] *= min(max(1.0 + 0.5 * (ratio - 1.0), 0.9), 1.1)
+
+
+class Simulation:
+    """Advances a :class:`State` under the equations of MODEL.md sections 2-4 and 7."""
+
+    def __init__(self, state, table, numerics):
+        assert state.x.shape[1] == numerics.dim
+        self.table = np.ascontiguousarray(table, dtype=np.float64)
+        self.num = numerics
+        self.status = None  # None while healthy, else the reason the run stopped
+        self.dt_candidate = np.inf
+        self.vmax = 0.0
+        self._adopt(state)
+
+    def _adopt(self, state):
+        self.state = state
+        self._sig = np.zeros_like(state.S)
+        self._half = {k: np.empty_like(getattr(state, k)) for k in self._integrated()}
+        self._no_plastic = np.zeros(0)
+
+    def resume(self, state):
+        """Continue from a state saved between steps (its rates are part of it)."""
+        self._adopt(state)
+        self._check()
+
+    def _integrated(self):
+        names = ["v", "e"]
+        if not self.num.sum_density:
+            names.append("rho")
+        if self.state.strength:
+            names.append("S")
+        return names
+
+    _rate_of = {"v": "dv", "e": "de", "rho": "drho", "S": "dS"}
+
+    def _cells(self):
+        return neighbours.build_cells(self.state.x, SUPPORT * self.state.h.max())
+
+    def initialise(self):
+        """Settle h (for ``average_nn``), evaluate the rates at t = 0 and the first dt."""
+        s, num = self.state, self.num
+        if num.average_nn:
+            for _ in range(30):
+                forces.count_neighbours(s.x, s.h, *self._cells(), s.nn)
+                _steer_smoothing(s.nn, float(num.average_nn), num.dim, s.h)
+        self.evaluate()
+        self._check(first=True)
+        s.dt = self.dt_candidate
+
+    def evaluate(self):
+        """Rates of the current (predicted) state: P, c^2, dv, drho, de, dS, nn, mu."""
+        s, num = self.state, self.num
+        if num.h_vary and not num.average_nn:
+            _smoothing_from_density(s.m, s.rho, num.h_inp, num.dim, s.h)
+        cells = self._cells()
+        if num.sum_density:
+            forces.sum_density(s.x, s.m, s.h, num.kernel, *cells, s.rho)
+        s.eos_limited += eos.evaluate_eos(s.rho, s.e, s.mat, self.table, s.p, s.csq)
+        if s.strength:
+            strength.stress_over_rho2(s.S, s.p, s.rho, self._sig)
+        forces.pair_rates(s.x, s.v, s.m, s.rho, s.h, s.p, s.csq, self._sig, s.strength,
+                          not num.sum_density, num.kernel, num.alpha, num.beta, num.eps,
+                          *cells, s.dv, s.drho, s.de, s.grad, s.nn, s.mumax)
+        if s.strength:
+            strength.stress_rate(s.S, s.grad, s.mat, self.table, s.dS)
+        if num.average_nn:
+            _steer_smoothing(s.nn, float(num.average_nn), num.dim, s.h)
+
+    def _check(self, first=False):
+        s, num = self.state, self.num
+        dt, self.vmax, bad = _scan(s.x, s.v, s.rho, s.e, s.h, s.csq, s.mat, self.table, s.mumax,
+                                   s.dv, num.alpha, num.beta, num.cfl, num.force_factor)
+        if bad >= 0:
+            self.status = f"non-finite state at particle {bad}"
+        elif self.vmax > num.max_velocity:
+            self.status = f"runaway velocity {self.vmax:.6g} > {num.max_velocity:.6g}"
+        if not first:
+            dt = min(dt, num.growth * s.dt)
+            if dt < num.min_dt and self.status is None:
+                self.status = f"time step collapse: dt {dt:.6g} < {num.min_dt:.6g}"
+        self.dt_candidate = dt
+
+    def step(self, t_end=np.inf):
+        """One kick-drift-kick step, not past ``t_end``. Sets ``status`` on failure."""
+        s = self.state
+        dt = min(self.dt_candidate, t_end - s.t)
+        half = 0.5 * dt
+        for name in self._integrated():
+            _update(getattr(s, name), half, getattr(s, self._rate_of[name]), self._half[name])
+        _update(s.x, dt, self._half["v"], s.x)
+        for name in self._integrated():
+            _update(self._half[name], half, getattr(s, self._rate_of[name]), getattr(s, name))
+        if s.strength:
+            strength.radial_return(s.S, s.mat, self.table, self._no_plastic)
+        self.evaluate()
+        for name in self._integrated():
+            _update(self._half[name], half, getattr(s, self._rate_of[name]), getattr(s, name))
+        if s.strength:
+            strength.radial_return(s.S, s.mat, self.table, s.eps_p)
+        s.t = t_end if dt >= t_end - s.t else s.t + dt
+        s.dt = dt
+        s.step += 1
+        self._check()

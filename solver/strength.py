@@ -1,0 +1,88 @@
+"""Elastic-perfectly-plastic strength (MODEL.md section 4).
+
+The deviatoric stress ``S`` is stored as its in-plane (dim x dim) block. The
+out-of-plane parts follow from tracelessness: plane strain in 2D has
+``S_zz = -(S_xx + S_yy)``; uniaxial strain in 1D has ``S_yy = S_zz = -S_xx / 2``.
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from .materials import SHEAR, YIELD
+
+
+@njit(cache=True, inline="always")
+def j2_of(s, dim):
+    """``J2 = S:S / 2`` over all three dimensions, out-of-plane parts included."""
+    if dim == 1:
+        sxx = s[0, 0]
+        return 0.75 * sxx * sxx
+    sxx = s[0, 0]
+    syy = s[1, 1]
+    sxy = s[0, 1]
+    szz = -(sxx + syy)
+    return 0.5 * (sxx * sxx + syy * syy + szz * szz) + sxy * sxy
+
+
+@njit(cache=True, parallel=True)
+def stress_rate(S, grad, mat, table, dS):
+    """Jaumann rate ``dS/dt = 2G (edot - tr(edot)/3 I) + Omega S - S Omega``.
+
+    ``edot`` and ``Omega`` are the symmetric and antisymmetric parts of the velocity
+    gradient ``grad``. The trace is the full 3D trace (``edot_zz = 0``).
+    """
+    n, dim = S.shape[0], S.shape[1]
+    for i in prange(n):
+        g2 = 2.0 * table[mat[i], SHEAR]
+        if dim == 1:
+            dS[i, 0, 0] = g2 * (2.0 / 3.0) * grad[i, 0, 0]
+            continue
+        exx = grad[i, 0, 0]
+        eyy = grad[i, 1, 1]
+        exy = 0.5 * (grad[i, 0, 1] + grad[i, 1, 0])
+        wxy = 0.5 * (grad[i, 0, 1] - grad[i, 1, 0])
+        third = (exx + eyy) / 3.0
+        sxx = S[i, 0, 0]
+        syy = S[i, 1, 1]
+        sxy = S[i, 0, 1]
+        # (Omega S - S Omega) with Omega = [[0, w], [-w, 0]]
+        rxx = 2.0 * wxy * sxy
+        ryy = -2.0 * wxy * sxy
+        rxy = wxy * (syy - sxx)
+        dS[i, 0, 0] = g2 * (exx - third) + rxx
+        dS[i, 1, 1] = g2 * (eyy - third) + ryy
+        dS[i, 0, 1] = g2 * exy + rxy
+        dS[i, 1, 0] = dS[i, 0, 1]
+
+
+@njit(cache=True, parallel=True)
+def radial_return(S, mat, table, eps_p):
+    """Von Mises radial return: scale ``S`` by ``Y / sqrt(3 J2)`` where that is < 1.
+
+    When ``eps_p`` has a row per particle, it accumulates the equivalent plastic strain
+    increment ``(sqrt(3 J2) - Y) / (3 G)``.
+    """
+    n, dim = S.shape[0], S.shape[1]
+    track = eps_p.shape[0] == n
+    for i in prange(n):
+        y = table[mat[i], YIELD]
+        seq = np.sqrt(3.0 * j2_of(S[i], dim))
+        if seq > y:
+            f = y / seq
+            for a in range(dim):
+                for b in range(dim):
+                    S[i, a, b] *= f
+            if track:
+                eps_p[i] += (seq - y) / (3.0 * table[mat[i], SHEAR])
+
+
+@njit(cache=True, parallel=True)
+def stress_over_rho2(S, p, rho, sig):
+    """``sig = (-P I + S) / rho^2``, the per-particle factor of the momentum sum."""
+    n, dim = S.shape[0], S.shape[1]
+    for i in prange(n):
+        r2 = rho[i] * rho[i]
+        for a in range(dim):
+            for b in range(dim):
+                sig[i, a, b] = S[i, a, b] / r2
+            sig[i, a, a] -= p[i] / r2

@@ -1,0 +1,109 @@
+"""The ``sphstudy`` command line: validate, run and schema.
+
+Exit codes: 0 success; 1 a spec that cannot be used (file, field path and reason are
+printed); 2 usage errors (typer's own); 3 a run that ended unstable (its result file is
+still written, with the status and reason); 130 interrupted (a restart dump is kept).
+"""
+
+import sys
+import time
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, ProgressColumn, TextColumn, TimeRemainingColumn
+from rich.text import Text
+
+from .errors import SpecError
+from .loading import load_spec
+from .runner import restart_path, run as run_spec
+from .scene import build_scene
+from .schema import write_schemas
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Parameter studies of impacts on partially coupled objects with SPH.")
+err = Console(stderr=True)
+
+EXIT_SPEC, EXIT_UNSTABLE, EXIT_INTERRUPTED = 1, 3, 130
+
+
+def _load(path):
+    """Load and fully check a spec (particles included), or exit 1 with the problems."""
+    try:
+        spec = load_spec(path)
+        scene = build_scene(spec)
+    except SpecError as exc:
+        if exc.source is None:
+            exc.source = str(path)
+        for line in exc.lines():
+            err.print(f"[red]error[/red]: {line}", markup=True, highlight=False, soft_wrap=True)
+        raise typer.Exit(EXIT_SPEC)
+    return spec, scene
+
+
+@app.command()
+def validate(spec: Path = typer.Argument(..., help="Run spec (YAML).")):
+    """Check a run spec, particles included, and print what it builds."""
+    s, scene = _load(spec)
+    counts = {n: int((scene.state.mat == k).sum()) for k, n in enumerate(scene.region_names)}
+    typer.echo(f"{spec}: valid; {len(scene.state.m)} particles at spacing {scene.spacing:.6g} "
+               f"({', '.join(f'{n} {c}' for n, c in counts.items())})")
+
+
+class _StepsPerSecond(ProgressColumn):
+    def render(self, task):
+        rate = task.fields.get("rate")
+        return Text(f"{rate:,.0f} steps/s" if rate else "", style="cyan")
+
+
+@app.command()
+def run(
+    spec: Path = typer.Argument(..., help="Run spec (YAML)."),
+    output: Path = typer.Option(..., "-o", "--output", help="Result file (netCDF4)."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing result file."),
+    resume: bool = typer.Option(False, "--resume", help="Continue from the last restart dump."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+):
+    """Run a spec and write one netCDF4 result file."""
+    s, _ = _load(spec)
+    if output.exists() and not overwrite:
+        err.print(f"[red]error[/red]: {output} exists; pass --overwrite to replace it")
+        raise typer.Exit(EXIT_SPEC)
+    if resume and not restart_path(output).exists():
+        err.print(f"no restart dump at {restart_path(output)}; starting from t = 0")
+    progress = Progress(TextColumn("[bold]t = {task.fields[t]:.4g}"), BarColumn(),
+                        TextColumn("{task.percentage:>5.1f}%"), TextColumn("step {task.fields[step]}"),
+                        _StepsPerSecond(), TimeRemainingColumn(), console=err, disable=quiet,
+                        transient=False)
+    clock = {"t0": time.perf_counter(), "step0": None}
+
+    def report(state, max_time):
+        if clock["step0"] is None:
+            clock["step0"] = state.step
+        elapsed = time.perf_counter() - clock["t0"]
+        progress.update(task, completed=state.t, t=state.t, step=state.step,
+                        rate=(state.step - clock["step0"]) / elapsed if elapsed > 0 else 0.0)
+
+    with progress:
+        task = progress.add_task("run", total=s.control.max_time, t=0.0, step=0, rate=0.0)
+        try:
+            tree = run_spec(s, output, resume=resume, overwrite=overwrite, progress=report,
+                            command=["sphstudy", *sys.argv[1:]])
+        except KeyboardInterrupt:
+            err.print(f"interrupted; resume with --resume (restart dump {restart_path(output)})")
+            raise typer.Exit(EXIT_INTERRUPTED)
+    a = tree.attrs
+    msg = (f"{output}: {a['status']} at t = {a['end_time']:.6g} after {a['steps']} steps, "
+           f"{a['wall_time']:.1f} s wall, {a['particle_steps_per_second']:.3g} particle-steps/s")
+    if a["status"] != "completed":
+        err.print(f"[yellow]{msg}[/yellow]\nreason: {a['reason']}")
+        raise typer.Exit(EXIT_UNSTABLE)
+    typer.echo(msg)
+
+
+@app.command()
+def schema(directory: Path = typer.Option(Path("schemas"), "-d", "--directory",
+                                          help="Where to write the JSON Schema files.")):
+    """Write the JSON Schema of run specs (for editors and validation)."""
+    for path in write_schemas(directory):
+        typer.echo(str(path))

@@ -1,0 +1,53 @@
+"""The result file: one netCDF4 file per run, written through ``xarray.DataTree``.
+
+Groups: ``/history``, ``/probes/<name>``, ``/snapshots``. The root carries CF-style
+global attributes and the validated spec as JSON, so the file alone says how it was made.
+Files are written under a temporary name and renamed, so a crash never leaves half a file.
+"""
+
+import os
+import sys
+from datetime import datetime, timezone
+from pathlib import Path
+
+import xarray as xr
+
+from . import __version__
+
+CONVENTIONS = "CF-1.10"
+
+
+def build_tree(spec, scene, recorders, summary):
+    """Assemble the result tree; ``summary`` holds status, reason, steps, wall time, ..."""
+    system = spec.units
+    attrs = {
+        "Conventions": CONVENTIONS,
+        "title": spec.title,
+        "source": f"sphstudy {__version__}",
+        "history": f"{datetime.now(timezone.utc).isoformat(timespec='seconds')}: "
+                   + " ".join(summary.pop("command", None) or sys.argv),
+        "units_system": system,
+        "spec": spec.to_json(),
+        "nparticles": len(scene.state.m),
+        "spacing": scene.spacing,
+        **summary,
+    }
+    nodes = {
+        "/": xr.Dataset(attrs=attrs),
+        "/history": recorders.history.dataset(scene, system),
+        "/snapshots": recorders.snapshots.dataset(scene, system),
+    }
+    for probe in recorders.probes:
+        nodes[f"/probes/{probe.name}"] = probe.dataset(scene, system)
+    return xr.DataTree.from_dict(nodes)
+
+
+def write_atomic(tree, path):
+    """Write ``tree`` to ``path`` via a temporary file in the same directory."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        tree.to_netcdf(tmp, engine="netcdf4")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)

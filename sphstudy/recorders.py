@@ -1,0 +1,191 @@
+"""Output handlers hung off the run loop: history, probes and snapshots.
+
+Each keeps its own cadence (in simulated time) and its samples in memory, is pickled
+whole into restart dumps, and turns itself into an ``xarray.Dataset`` with units and
+long names at the end. The time loop only calls :meth:`Recorders.sample`.
+"""
+
+import numpy as np
+import xarray as xr
+
+from solver import derived, diagnostics
+
+from .units import unit
+from .variables import HISTORY, PARTICLE
+
+AXES = ("x", "y", "z")
+
+
+class Cadence:
+    """Decides when a sample is due: every ``interval`` of simulated time (0: every step)."""
+
+    def __init__(self, interval):
+        self.interval = interval
+        self.next = 0.0
+
+    def due(self, t, force=False):
+        if force:
+            return True
+        if self.interval is None or t < self.next:
+            return False
+        return True
+
+    def taken(self, t):
+        if self.interval:
+            self.next = (np.floor(t / self.interval + 1e-9) + 1.0) * self.interval
+
+
+def _attrs(table, name, system):
+    quantity, long_name = table[name]
+    return {"units": unit(system, quantity), "long_name": long_name}
+
+
+class History:
+    """Totals and per-region sums (MODEL.md section 9), plus wall time and EOS-limit count."""
+
+    def __init__(self, interval, nregion):
+        self.cadence = Cadence(interval)
+        self.nregion = nregion
+        self.rows = []
+
+    def sample(self, sim, wall, force):
+        s = sim.state
+        if not self.cadence.due(s.t, force) or (self.rows and self.rows[-1]["step"] == s.step):
+            return
+        row = diagnostics.history_row(s, self.nregion)
+        row["wall_time"] = wall
+        row["eos_limited"] = s.eos_limited
+        self.rows.append(row)
+        self.cadence.taken(s.t)
+
+    def dataset(self, scene, system):
+        dim = scene.numerics.dim
+        dims = {0: ("time",), 1: ("time", "axis"), 2: ("time", "region", "axis")}
+        data = {}
+        for name in HISTORY:
+            values = np.array([r[name] for r in self.rows])
+            if name.startswith("region_"):
+                d = ("time", "region") if values.ndim == 2 else dims[2]
+            else:
+                d = dims[values.ndim - 1]
+            data[name] = xr.Variable(d, values, _attrs(HISTORY, name, system))
+        coords = {
+            "time": ("time", np.array([r["time"] for r in self.rows]),
+                     {"units": unit(system, "time"), "long_name": "simulated time"}),
+            "region": ("region", np.array(scene.region_names)),
+            "axis": ("axis", np.array(AXES[:dim])),
+        }
+        return xr.Dataset(data, coords=coords)
+
+
+class Probe:
+    """Variables at a point over time: following a particle, or interpolated at a fixed point."""
+
+    def __init__(self, spec_probe, scene, interval):
+        self.name = spec_probe.name
+        self.kind = spec_probe.kind
+        self.variables = list(spec_probe.variables)
+        self.position = np.array(spec_probe.position[: scene.numerics.dim], dtype=float)
+        self.particle = diagnostics.nearest_particle(scene.state.x, self.position)
+        self.cadence = Cadence(interval)
+        self.times = []
+        self.samples = []
+
+    def _values(self, sim):
+        s = sim.state
+        if self.kind == "lagrangian":
+            vals = derived.particle_variables(s, sim.table, self.variables, [self.particle])
+            return {k: v[0] for k, v in vals.items()}
+        every = derived.particle_variables(s, sim.table, self.variables, np.arange(len(s.m)))
+        columns = [np.reshape(every[k], (len(s.m), -1)) for k in self.variables]
+        out = diagnostics.interpolate(s.x, s.m, s.rho, s.h, np.column_stack(columns),
+                                      self.position, sim.num.kernel)
+        result, k0 = {}, 0
+        for name, col in zip(self.variables, columns):
+            width = col.shape[1]
+            result[name] = out[k0:k0 + width] if width > 1 else out[k0]
+            k0 += width
+        return result
+
+    def sample(self, sim, wall, force):
+        s = sim.state
+        if not self.cadence.due(s.t, force) or (self.times and self.times[-1][1] == s.step):
+            return
+        self.times.append((s.t, s.step))
+        self.samples.append(self._values(sim))
+        self.cadence.taken(s.t)
+
+    def dataset(self, scene, system):
+        data = {}
+        for name in self.variables:
+            values = np.array([smp[name] for smp in self.samples])
+            d = ("time", "component") if values.ndim == 2 else ("time",)
+            data[name] = xr.Variable(d, values, _attrs(PARTICLE, name, system))
+        coords = {"time": ("time", np.array([t for t, _ in self.times]),
+                           {"units": unit(system, "time"), "long_name": "simulated time"})}
+        if "stressd" in self.variables:
+            coords["component"] = ("component", np.array(derived.STRESS_COMPONENTS))
+        attrs = {"kind": self.kind, "position": self.position}
+        if self.kind == "lagrangian":
+            attrs["particle"] = self.particle
+        return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+class Snapshots:
+    """Per-particle fields at intervals: positions, velocity and the requested variables."""
+
+    def __init__(self, interval, variables):
+        self.cadence = Cadence(interval)
+        self.variables = list(variables)
+        self.frames = []
+
+    def sample(self, sim, wall, force):
+        s = sim.state
+        if not self.cadence.due(s.t, force) or (self.frames and self.frames[-1]["step"] == s.step):
+            return
+        frame = derived.particle_variables(s, sim.table, self.variables, np.arange(len(s.m)))
+        frame.update(time=s.t, step=s.step, position=s.x.copy(), velocity=s.v.copy())
+        self.frames.append(frame)
+        self.cadence.taken(s.t)
+
+    def dataset(self, scene, system):
+        dim = scene.numerics.dim
+        data = {}
+        for name in ["position", "velocity", *self.variables]:
+            values = np.array([f[name] for f in self.frames])
+            if values.ndim == 3:
+                d = ("time", "particle", "axis" if name in ("position", "velocity") else "component")
+            else:
+                d = ("time", "particle")
+            data[name] = xr.Variable(d, values, _attrs(PARTICLE, name, system))
+        region = scene.state.mat.astype(np.int32)
+        data["region"] = xr.Variable(("particle",), region, {
+            **_attrs(PARTICLE, "region", system), "flag_values": np.arange(len(scene.region_names)),
+            "flag_meanings": " ".join(scene.region_names)})
+        data["group"] = xr.Variable(("particle",), scene.region_group[region].astype(np.int32), {
+            **_attrs(PARTICLE, "group", system), "flag_meanings": " ".join(scene.group_names)})
+        coords = {
+            "time": ("time", np.array([f["time"] for f in self.frames]),
+                     {"units": unit(system, "time"), "long_name": "simulated time"}),
+            "step": ("time", np.array([f["step"] for f in self.frames])),
+            "axis": ("axis", np.array(AXES[:dim])),
+        }
+        if "stressd" in self.variables:
+            coords["component"] = ("component", np.array(derived.STRESS_COMPONENTS))
+        return xr.Dataset(data, coords=coords)
+
+
+class Recorders:
+    """All output handlers of a run, sampled together after each step."""
+
+    def __init__(self, spec, scene):
+        out = spec.output
+        self.history = History(out.history.interval, len(scene.region_names))
+        self.probes = [Probe(p, scene, out.history.interval) for p in out.probes]
+        self.snapshots = Snapshots(out.snapshots.interval, out.snapshots.variables)
+
+    def sample(self, sim, wall, force=False):
+        self.history.sample(sim, wall, force)
+        for probe in self.probes:
+            probe.sample(sim, wall, force)
+        self.snapshots.sample(sim, wall, force)

@@ -1,0 +1,136 @@
+"""The run loop: initialise, step, sample, dump restarts, write the result.
+
+A run ends ``completed`` (reached ``max_time`` or ``max_steps``) or ``unstable`` (the
+solver's health check stopped it: non-finite values, runaway velocity, dt collapse);
+either way the result holds everything sampled up to the end. An interrupted run (Ctrl-C)
+dumps a restart file instead and writes no result; ``resume=True`` continues it.
+"""
+
+import os
+import pickle
+import time
+from pathlib import Path
+
+import numpy as np
+
+from solver.simulation import Simulation, State
+
+from .errors import SpecError
+from .output import build_tree, write_atomic
+from .recorders import Recorders
+from .scene import build_scene
+
+#: Default dt-collapse threshold, as a fraction of the first time step.
+MIN_DT_FRACTION = 1.0e-4
+RESTART_VERSION = 1
+
+
+def restart_path(output):
+    """Where the restart dumps of a run writing ``output`` go."""
+    output = Path(output)
+    return output.with_name(output.name + ".restart")
+
+
+class _Restart:
+    """Restart dumps: the solver state, the recorders and the clocks, pickled atomically."""
+
+    def __init__(self, output, interval, spec_json):
+        self.path = restart_path(output) if output is not None else None
+        self.interval = interval
+        self.spec_json = spec_json
+        self.next = interval if interval else np.inf
+
+    def due(self, t):
+        return self.path is not None and t >= self.next
+
+    def write(self, sim, recorders, wall):
+        payload = {"version": RESTART_VERSION, "spec": self.spec_json,
+                   "state": sim.state.to_dict(), "min_dt": sim.num.min_dt,
+                   "recorders": recorders, "wall": wall, "next": self.next}
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        with open(tmp, "wb") as fh:
+            pickle.dump(payload, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(tmp, self.path)
+
+    def advance(self, t):
+        if self.interval:
+            self.next = (np.floor(t / self.interval + 1e-9) + 1.0) * self.interval
+
+    def load(self):
+        with open(self.path, "rb") as fh:
+            payload = pickle.load(fh)
+        if payload.get("version") != RESTART_VERSION:
+            raise SpecError([("", f"restart file {self.path} has an unknown format")])
+        if payload["spec"] != self.spec_json:
+            raise SpecError([("", f"restart file {self.path} was made by a different spec; "
+                              "remove it or run without --resume")])
+        self.next = payload["next"]
+        return payload
+
+
+def run(spec, output=None, *, resume=False, overwrite=False, progress=None, command=None):
+    """Run ``spec``; write the result to ``output`` (netCDF4) when given; return the tree.
+
+    ``progress(state, max_time)`` is called after every step. Restart dumps need an
+    ``output`` path (they go beside it, see :func:`restart_path`).
+    """
+    if output is not None and Path(output).exists() and not overwrite:
+        raise FileExistsError(f"{output} exists; pass overwrite=True (--overwrite) to replace it")
+    scene = build_scene(spec)
+    sim = Simulation(scene.state, scene.table, scene.numerics)
+    ctl = spec.control
+    restart = _Restart(output, spec.output.restart.interval, spec.to_json())
+    wall0 = 0.0
+    if resume and restart.path is not None and restart.path.exists():
+        payload = restart.load()
+        sim.num.min_dt = payload["min_dt"]
+        sim.resume(State.from_dict(payload["state"]))
+        recorders = payload["recorders"]
+        wall0 = payload["wall"]
+    else:
+        recorders = Recorders(spec, scene)
+        sim.initialise()
+        if ctl.min_dt is None:
+            sim.num.min_dt = MIN_DT_FRACTION * sim.state.dt
+        recorders.sample(sim, 0.0, force=True)
+    start = time.perf_counter() - wall0
+    steps0 = sim.state.step
+    s = sim.state
+    interrupted = False
+    try:
+        while sim.status is None and s.t < ctl.max_time and (ctl.max_steps is None or s.step < ctl.max_steps):
+            sim.step(ctl.max_time)
+            s = sim.state
+            wall = time.perf_counter() - start
+            done = sim.status is not None or s.t >= ctl.max_time or (
+                ctl.max_steps is not None and s.step >= ctl.max_steps)
+            recorders.sample(sim, wall, force=done)
+            if not done and restart.due(s.t):
+                restart.advance(s.t)
+                restart.write(sim, recorders, wall)
+            if progress is not None:
+                progress(s, ctl.max_time)
+    except KeyboardInterrupt:
+        interrupted = True
+    wall = time.perf_counter() - start
+    if interrupted:
+        if restart.path is not None:
+            restart.write(sim, recorders, wall)
+        raise KeyboardInterrupt
+    nsteps = s.step
+    summary = {
+        "status": "completed" if sim.status is None else "unstable",
+        "reason": "" if sim.status is None else f"{sim.status} (step {s.step}, t = {s.t:.6g})",
+        "steps": nsteps,
+        "end_time": s.t,
+        "wall_time": wall,
+        "particle_steps_per_second": len(s.m) * (nsteps - steps0) / max(wall - wall0, 1e-12),
+        "eos_limited": s.eos_limited,
+        "command": command,
+    }
+    tree = build_tree(spec, scene, recorders, summary)
+    if output is not None:
+        write_atomic(tree, output)
+        if restart.path.exists():
+            restart.path.unlink()
+    return tree

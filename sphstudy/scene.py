@@ -1,0 +1,123 @@
+"""From a validated run spec to the solver's arrays (the only place that knows both).
+
+Checks that need the particles themselves live here: a region that receives no lattice
+point, two regions of equal priority claiming the same point, a spacing so fine that the
+particles would not fit in memory. Each is a :class:`SpecError` with the field path.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from solver import geometry
+from solver.kernels import KERNEL_CODES
+from solver.materials import material_row
+from solver.simulation import Numerics, State
+
+from .errors import SpecError
+from .spec import MAX_PARTICLES, RunSpec
+
+#: Default runaway threshold: this many times the fastest initial speed plus signal speed.
+RUNAWAY_FACTOR = 10.0
+
+
+@dataclass
+class Scene:
+    """Everything the solver needs, plus the names that label its outputs."""
+
+    state: State
+    table: np.ndarray
+    numerics: Numerics
+    region_names: list
+    group_names: list
+    region_group: np.ndarray  # group index of each region, -1 for none
+    spacing: float
+
+
+def _placed(region):
+    shape = region.shape.model_dump(exclude={"type"})
+    transforms = tuple(
+        geometry.Transform("rotate", tuple(t.rotate)) if t.rotate is not None
+        else geometry.Transform("translate", tuple(t.translate))
+        for t in region.transforms
+    )
+    return geometry.Placed(geometry.Shape(region.shape.type, shape), transforms)
+
+
+def _spacing(spec, placed):
+    dim = spec.dimension
+    total = sum(geometry.measure(p.shape, dim) for p in placed)
+    if spec.particles.spacing is not None:
+        spacing = spec.particles.spacing
+        if total / spacing**dim > MAX_PARTICLES:
+            raise SpecError([("particles.spacing",
+                              f"gives about {total / spacing**dim:.3g} particles, which cannot fit "
+                              f"in memory (at most {MAX_PARTICLES})")])
+        return spacing
+    return (total / spec.particles.nparticles) ** (1.0 / dim)
+
+
+def _row(spec, region):
+    eos = spec.materials.eos[region.eos]
+    kw = dict(rho0=eos.solid_density, c0=eos.c0, s=eos.s, gamma0=eos.gamma0,
+              gamma1=eos.gamma1, pmin=eos.pmin)
+    if region.strength is not None:
+        st = spec.materials.strength[region.strength]
+        kw.update(shear_modulus=st.shear_modulus, yield_stress=st.yield_)
+    return material_row(**kw)
+
+
+def requested_variables(spec):
+    """Every per-particle variable the outputs ask for."""
+    names = set(spec.output.snapshots.variables)
+    for probe in spec.output.probes:
+        names.update(probe.variables)
+    return names
+
+
+def build_scene(spec: RunSpec) -> Scene:
+    """Lay particles on the shared lattice and size the state for the physics in use."""
+    dim = spec.dimension
+    names = list(spec.regions)
+    regions = [spec.regions[n] for n in names]
+    placed = [_placed(r) for r in regions]
+    spacing = _spacing(spec, placed)
+    points, owner, conflicts = geometry.fill(placed, dim, spacing, [r.priority for r in regions])
+    problems = [(f"regions.{names[b]}",
+                 f"overlaps region {names[a]!r} with the same priority; give one of them a "
+                 "higher `priority`") for a, b in conflicts]
+    counts = np.bincount(owner, minlength=len(names))
+    problems += [(f"regions.{n}", f"receives no particle at spacing {spacing:.6g}; enlarge it "
+                  "or use more particles") for n, c in zip(names, counts) if c == 0]
+    if problems:
+        raise SpecError(problems)
+
+    table = np.array([_row(spec, r) for r in regions])
+    density = np.array([r.density for r in regions])[owner]
+    velocity = np.array([geometry.rotate_velocity(r.velocity, p.transforms, dim)
+                         for r, p in zip(regions, placed)])[owner]
+    energy = np.array([r.energy for r in regions])[owner]
+    wanted = requested_variables(spec)
+    state = State.create(
+        points, velocity, density, energy, density * spacing**dim, owner,
+        h=np.full(len(points), spec.smoothing.h_inp * spacing),
+        strength=spec.has_strength(), keep_grad="epsdot_equiv" in wanted,
+        track_plastic="eps_equiv" in wanted)
+
+    group_names = list(spec.groups)
+    region_group = np.full(len(names), -1)
+    for g, members in enumerate(spec.groups.values()):
+        for member in members:
+            region_group[names.index(member)] = g
+
+    ctl, visc, sm = spec.control, spec.viscosity, spec.smoothing
+    signal = np.sqrt(table[:, 1] ** 2 + 4.0 * table[:, 6] / (3.0 * table[:, 0]))
+    vmax = RUNAWAY_FACTOR * (np.abs(velocity).max(initial=0.0) * np.sqrt(dim) + signal.max())
+    numerics = Numerics(
+        dim=dim, spacing=spacing, kernel=KERNEL_CODES[spec.kernel], alpha=visc.alpha,
+        beta=visc.beta, eps=visc.epsilon, cfl=ctl.cfl, force_factor=ctl.force_factor,
+        h_inp=sm.h_inp, h_vary=sm.h_vary, average_nn=sm.average_nn or 0,
+        sum_density=spec.density_method == "sum_mW",
+        max_velocity=ctl.max_velocity if ctl.max_velocity is not None else vmax,
+        min_dt=ctl.min_dt if ctl.min_dt is not None else 0.0)
+    return Scene(state, table, numerics, names, group_names, region_group, spacing)

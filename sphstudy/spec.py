@@ -1,0 +1,715 @@
+"""Pydantic models of a run spec: everything one SPH run needs (MODEL.md sections 1-9).
+
+Every model forbids unknown keys (a typo must not be silently ignored), every
+number must be finite, and every field has a description because the JSON
+Schema built from these models is what users see in their editor. Quantities
+are in the spec's unit system (`units`, cgs by default; MODEL.md section 1).
+
+Checks that need the whole spec (names that refer to other entries, the
+dimension, output variables, coupling) run in `RunSpec`'s validator, which
+reports every problem it finds at once, each at its own field path.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Iterator
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import (
+    AfterValidator,
+    AllowInfNan,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
+
+from .errors import Loc, SpecProblems
+
+__all__ = [
+    "MAX_PARTICLES",
+    "STRENGTH_VARIABLES",
+    "VARIABLES",
+    "Box",
+    "Cone",
+    "Control",
+    "Coupling",
+    "Cylinder",
+    "DisconnectFactor",
+    "ElasticPerfectlyPlastic",
+    "EOS",
+    "History",
+    "LinearUsUp",
+    "Materials",
+    "Output",
+    "Particles",
+    "Probe",
+    "Region",
+    "Restart",
+    "RunSpec",
+    "Shape",
+    "Smoothing",
+    "Snapshots",
+    "Strength",
+    "Transform",
+    "Variable",
+    "Viscosity",
+]
+
+#: More particles than this cannot fit in memory; `particles.nparticles` is
+#: refused above it (the geometry builder applies it to a given spacing).
+MAX_PARTICLES = 200_000_000
+
+_AXES = "xyz"
+_IDENTIFIER = r"^[A-Za-z][A-Za-z0-9_-]*$"
+
+
+# --- shared annotated types -------------------------------------------------
+
+
+def _not_bool(value: Any) -> Any:
+    # YAML turns yes/no/on/off into booleans; a number field must not take them as 1/0.
+    if isinstance(value, bool):
+        raise ValueError("expected a number, not a boolean")
+    return value
+
+
+def _pad_to_3d(vector: list[float]) -> list[float]:
+    return [*vector, *([0.0] * (3 - len(vector)))]
+
+
+def _identifier(name: str) -> str:
+    if not re.fullmatch(_IDENTIFIER, name):
+        raise ValueError(
+            f"{name!r} is not a valid name: use letters, digits, _ and -, starting with a letter"
+        )
+    return name
+
+
+def _no_duplicates(items: list[Any]) -> list[Any]:
+    seen: set[Any] = set()
+    problems = []
+    for index, item in enumerate(items):
+        if item in seen:
+            problems.append(((index,), f"{item!r} is listed twice"))
+        seen.add(item)
+    if problems:
+        raise SpecProblems(problems)
+    return items
+
+
+# The bool check wraps the constraints (it comes last) so that the JSON Schema shows them.
+_FINITE = AllowInfNan(False)
+_NOT_BOOL = BeforeValidator(_not_bool)
+
+Real = Annotated[float, _FINITE, _NOT_BOOL]
+"""A finite float: inf and nan are refused everywhere in a spec."""
+PositiveFloat = Annotated[float, _FINITE, Field(gt=0), _NOT_BOOL]
+NonNegativeFloat = Annotated[float, _FINITE, Field(ge=0), _NOT_BOOL]
+NonPositiveFloat = Annotated[float, _FINITE, Field(le=0), _NOT_BOOL]
+Fraction = Annotated[float, _FINITE, Field(gt=0, le=1), _NOT_BOOL]
+Int = Annotated[int, _NOT_BOOL]
+PositiveInt = Annotated[int, Field(gt=0), _NOT_BOOL]
+
+Vector = Annotated[list[Real], Field(min_length=1, max_length=3), AfterValidator(_pad_to_3d)]
+"""1 to 3 numbers (x, y, z); missing trailing components are 0, stored as 3."""
+Corner = Annotated[list[Real], Field(min_length=1, max_length=3)]
+
+Identifier = Annotated[
+    str, AfterValidator(_identifier), Field(json_schema_extra={"pattern": _IDENTIFIER})
+]
+"""A name users write and refer to: letters, digits, _ and -, starting with a letter."""
+
+Variable = Literal[
+    "csq", "nn_per_point", "J1", "sqrt_J2", "maxps", "eps_equiv", "epsdot_equiv",
+    "yield", "shear_modulus", "stressd", "sigma_th", "pressure", "density",
+    "energy", "damage", "h",
+]  # fmt: skip
+VARIABLES: tuple[str, ...] = Variable.__args__
+
+#: Output variables that only exist where a region has strength.
+STRENGTH_VARIABLES = frozenset(
+    {"sqrt_J2", "stressd", "eps_equiv", "epsdot_equiv", "yield", "shear_modulus"}
+)
+
+VariableList = Annotated[
+    list[Variable], AfterValidator(_no_duplicates), Field(json_schema_extra={"uniqueItems": True})
+]
+
+
+class _Model(BaseModel):
+    """Base of all spec models: unknown keys are errors, floats must be finite."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+# --- materials ---------------------------------------------------------------
+
+
+class LinearUsUp(_Model):
+    """Mie-Grueneisen EOS on a linear shock-particle velocity Hugoniot (MODEL.md section 3)."""
+
+    model: Literal["linear_us_up"] = Field(description="EOS model name.")
+    c0: PositiveFloat = Field(description="Bulk sound speed at zero pressure (velocity).")
+    s: NonNegativeFloat = Field(description="Slope of the Us-Up Hugoniot (dimensionless).")
+    gamma0: NonNegativeFloat = Field(description="Grueneisen parameter at solid density.")
+    gamma1: Real = Field(
+        default=0.0, description="Linear change of the Grueneisen parameter with eta = 1 - rho0/rho."
+    )
+    solid_density: PositiveFloat = Field(description="Reference (solid) density rho0.")
+    pmin: NonPositiveFloat = Field(
+        default=0.0,
+        description="Pressure floor: 0 means no tension; negative is the spall (tension) cutoff.",
+    )
+
+
+class ElasticPerfectlyPlastic(_Model):
+    """Hypoelastic deviatoric stress with a von Mises yield surface (MODEL.md section 4)."""
+
+    model_config = ConfigDict(populate_by_name=True, serialize_by_alias=True)
+
+    model: Literal["elastic_perfectly_plastic"] = Field(description="Strength model name.")
+    shear_modulus: PositiveFloat = Field(description="Shear modulus G (pressure units).")
+    yield_: NonNegativeFloat = Field(
+        alias="yield", description="Yield stress Y in tension/compression (pressure units)."
+    )
+
+
+EOS = Annotated[Union[LinearUsUp], Field(discriminator="model")]
+"""Equation of state, selected by `model`; more models join this union."""
+Strength = Annotated[Union[ElasticPerfectlyPlastic], Field(discriminator="model")]
+"""Strength model, selected by `model`; more models join this union."""
+
+
+class Materials(_Model):
+    """Named material parameter sets that regions refer to by name."""
+
+    eos: dict[str, EOS] = Field(
+        min_length=1, description="Equations of state by name; regions refer to them in `eos`."
+    )
+    strength: dict[str, Strength] = Field(
+        default={},
+        description="Strength models by name; regions refer to them in `strength`.",
+    )
+
+
+# --- geometry ----------------------------------------------------------------
+
+
+class Cylinder(_Model):
+    """Cylinder along y, centred at the origin: |x| <= radius, |y| <= length/2 in 2D."""
+
+    type: Literal["cylinder"] = Field(description="Shape type.")
+    radius: PositiveFloat = Field(description="Radius (length).")
+    length: PositiveFloat = Field(description="Length along y (length).")
+
+
+class Cone(_Model):
+    """Cone along y: base of `radius` at y = -length/2, apex at y = +length/2."""
+
+    type: Literal["cone"] = Field(description="Shape type.")
+    radius: PositiveFloat = Field(description="Radius of the base (length).")
+    length: PositiveFloat = Field(description="Height from base to apex along y (length).")
+
+
+class Box(_Model):
+    """Axis-aligned box from corner `lower` to corner `upper`; one component per dimension."""
+
+    type: Literal["box"] = Field(description="Shape type.")
+    lower: Corner = Field(description="Lower corner, one number per dimension (length).")
+    upper: Corner = Field(description="Upper corner, greater than `lower` in every component.")
+
+    @model_validator(mode="after")
+    def _upper_above_lower(self) -> Box:
+        if len(self.upper) != len(self.lower):
+            raise SpecProblems(
+                [(("upper",), f"has {len(self.upper)} components but lower has {len(self.lower)}")]
+            )
+        problems = [
+            (("upper", k), f"upper {_AXES[k]} ({hi:g}) must be greater than lower {_AXES[k]} ({lo:g})")
+            for k, (lo, hi) in enumerate(zip(self.lower, self.upper))
+            if not hi > lo
+        ]
+        if problems:
+            raise SpecProblems(problems)
+        return self
+
+
+class Sphere(_Model):
+    """Sphere (a disk in 2D) centred at the origin."""
+
+    type: Literal["sphere"] = Field(description="Shape type.")
+    radius: PositiveFloat = Field(description="Radius (length).")
+
+
+Shape = Annotated[Union[Cylinder, Cone, Box, Sphere], Field(discriminator="type")]
+"""A region's shape, selected by `type`, in its own frame (MODEL.md section 8)."""
+
+
+class Transform(_Model):
+    """One placement step: exactly one of `rotate` or `translate`, applied in list order."""
+
+    model_config = ConfigDict(
+        json_schema_extra={"oneOf": [{"required": ["rotate"]}, {"required": ["translate"]}]}
+    )
+
+    rotate: Vector | None = Field(
+        default=None,
+        description="Rotation about the origin [ax, ay, az] in degrees, x then y then z; "
+        "missing angles are 0. Also turns the region's velocity.",
+    )
+    translate: Vector | None = Field(
+        default=None, description="Shift [dx, dy, dz] (length); missing components are 0."
+    )
+
+    @model_validator(mode="after")
+    def _exactly_one(self) -> Transform:
+        if (self.rotate is None) == (self.translate is None):
+            raise ValueError("give exactly one of rotate or translate")
+        return self
+
+    @model_serializer(mode="wrap")
+    def _only_the_given_step(self, handler: Callable[[Any], dict[str, Any]]) -> dict[str, Any]:
+        return {key: value for key, value in handler(self).items() if value is not None}
+
+
+class Region(_Model):
+    """A body of particles: a shape, its initial state and its materials."""
+
+    shape: Shape = Field(description="Geometry of the region, before `transforms`.")
+    density: PositiveFloat = Field(description="Initial density (sets the particle mass).")
+    velocity: Vector = Field(
+        default=[0.0, 0.0, 0.0],
+        description="Initial velocity [vx, vy, vz], 1 to 3 numbers; missing components are 0.",
+    )
+    energy: Real = Field(default=0.0, description="Initial specific internal energy.")
+    eos: str = Field(description="Name of an equation of state in `materials.eos`.")
+    strength: str | None = Field(
+        default=None,
+        description="Name of a strength model in `materials.strength`; absent means a fluid "
+        "(no deviatoric stress is stored or computed).",
+    )
+    transforms: list[Transform] = Field(
+        default=[],
+        description="Rotations and translations placing the shape, applied in the order given.",
+    )
+    priority: Int = Field(
+        default=0,
+        description="Where two regions claim one lattice point, the higher priority wins; "
+        "two regions of equal priority that overlap are an error (checked when the "
+        "particles are built).",
+    )
+
+
+# --- coupling, particles, numerics -------------------------------------------
+
+
+class DisconnectFactor(_Model):
+    """Partial coupling between two groups in tension: w_ij = 1 - factor (MODEL.md section 5)."""
+
+    groups: Annotated[list[str], Field(min_length=2, max_length=2)] = Field(
+        description="The two (different) group names this factor applies to, in either order."
+    )
+    factor: Real = Field(
+        description="Disconnect factor f: 0 fully coupled, 1 fully disconnected; values outside "
+        "[0, 1] are allowed (over-coupling, or pushing apart in tension)."
+    )
+
+    @field_validator("groups")
+    @classmethod
+    def _two_different(cls, groups: list[str]) -> list[str]:
+        if groups[0] == groups[1]:
+            raise ValueError(f"the two groups must differ (got {groups[0]!r} twice)")
+        return groups
+
+
+class Coupling(_Model):
+    """How groups of regions interact across their interfaces (MODEL.md sections 5-6)."""
+
+    disconnect_objects: bool = Field(
+        default=False,
+        description="Weaken pairs in tension between particles of different groups.",
+    )
+    factors: list[DisconnectFactor] = Field(
+        default=[],
+        description="Disconnect factor per group pair; a pair without one is fully "
+        "disconnected. Needs `disconnect_objects`.",
+    )
+    disconnect_damage: bool = Field(
+        default=False, description="Cut pairs in tension where either particle has failed."
+    )
+    tension: Literal["normal_stress", "pressure", "separation"] = Field(
+        default="normal_stress",
+        description="Criterion deciding that a pair is in tension: its normal stress, the "
+        "pressure sum, or the pair opening.",
+    )
+    failure: Literal["none", "pmin"] = Field(
+        default="none",
+        description="Failure model: `none` (pressure cutoff only) or `pmin` (a particle "
+        "reaching pmin is failed from then on).",
+    )
+
+
+class Particles(_Model):
+    """How many particles, on which lattice: give `nparticles` or `spacing`, not both."""
+
+    nparticles: PositiveInt | None = Field(
+        default=None,
+        description=f"Approximate particle count over all regions (at most {MAX_PARTICLES}); "
+        "sets the lattice spacing.",
+    )
+    spacing: PositiveFloat | None = Field(
+        default=None, description="Lattice spacing (length), instead of `nparticles`."
+    )
+    lattice: Literal["square"] = Field(
+        default="square", description="Lattice shared by all regions."
+    )
+
+    @field_validator("nparticles")
+    @classmethod
+    def _fits_in_memory(cls, n: int | None) -> int | None:
+        if n is not None and n > MAX_PARTICLES:
+            raise ValueError(f"{n} particles cannot fit in memory (at most {MAX_PARTICLES})")
+        return n
+
+    @model_validator(mode="after")
+    def _count_or_spacing(self) -> Particles:
+        if (self.nparticles is None) == (self.spacing is None):
+            raise ValueError("give exactly one of nparticles or spacing")
+        return self
+
+
+class Smoothing(_Model):
+    """Smoothing length h (MODEL.md section 7)."""
+
+    h_inp: PositiveFloat = Field(
+        default=1.5, description="Smoothing length in units of the initial lattice spacing."
+    )
+    h_vary: bool = Field(
+        default=True, description="Let h follow the density; false keeps h = h_inp x spacing."
+    )
+    average_nn: PositiveInt | None = Field(
+        default=None,
+        description="Steer a varying h toward this many neighbours (needs `h_vary`).",
+    )
+
+    @model_validator(mode="after")
+    def _average_nn_needs_h_vary(self) -> Smoothing:
+        if self.average_nn is not None and not self.h_vary:
+            raise SpecProblems(
+                [(("average_nn",), "steers a varying h, so it needs h_vary to be true")]
+            )
+        return self
+
+
+class Viscosity(_Model):
+    """Monaghan-Gingold artificial viscosity (MODEL.md section 2)."""
+
+    alpha: NonNegativeFloat = Field(default=1.0, description="Linear (bulk) coefficient.")
+    beta: NonNegativeFloat = Field(default=2.0, description="Quadratic (von Neumann-Richtmyer) coefficient.")
+    epsilon: PositiveFloat = Field(
+        default=0.01, description="Softening of 1/r^2, in units of h^2, for close pairs."
+    )
+
+
+class Control(_Model):
+    """When to stop and how to choose the time step (MODEL.md section 7)."""
+
+    max_time: PositiveFloat = Field(description="End time of the run.")
+    max_steps: PositiveInt | None = Field(
+        default=None, description="Stop after this many steps; absent means no limit."
+    )
+    cfl: Fraction = Field(
+        default=0.3, description="Courant factor C_cfl, in (0, 1]."
+    )
+    force_factor: PositiveFloat = Field(
+        default=0.25, description="Acceleration time-step factor C_f."
+    )
+    max_velocity: PositiveFloat | None = Field(
+        default=None,
+        description="Speed above which the run is stopped as a runaway; absent means the "
+        "solver derives it from the scene.",
+    )
+    min_dt: PositiveFloat | None = Field(
+        default=None,
+        description="Time step below which the run is stopped as collapsed; absent means the "
+        "solver derives it.",
+    )
+
+
+# --- output ------------------------------------------------------------------
+
+
+class History(_Model):
+    """Global and per-region sums over time (MODEL.md section 9)."""
+
+    interval: NonNegativeFloat = Field(
+        default=0.0, description="Time between history records; 0 means every step."
+    )
+
+
+class Probe(_Model):
+    """Variables recorded over time at one point."""
+
+    name: Identifier = Field(description="Probe name, unique among probes.")
+    kind: Literal["lagrangian", "eulerian"] = Field(
+        default="lagrangian",
+        description="`lagrangian` follows the particle nearest the point at t = 0; "
+        "`eulerian` interpolates at the fixed point.",
+    )
+    position: Vector = Field(description="Probe point [x, y, z]; missing components are 0.")
+    variables: Annotated[VariableList, Field(min_length=1)] = Field(
+        description="Variables to record, without repeats."
+    )
+
+
+class Snapshots(_Model):
+    """Per-particle fields at intervals, plus positions, velocity, region and group."""
+
+    interval: PositiveFloat | None = Field(
+        default=None,
+        description="Time between snapshots; absent means the initial and final states only.",
+    )
+    variables: VariableList = Field(
+        default=[], description="Extra per-particle variables to write, without repeats."
+    )
+
+
+class Restart(_Model):
+    """Dumps from which a run can resume with the same answer."""
+
+    interval: PositiveFloat | None = Field(
+        default=None, description="Time between restart dumps; absent means none."
+    )
+
+
+class Output(_Model):
+    """What the run writes (MODEL.md section 9)."""
+
+    history: History = Field(default=History(), description="History records.")
+    probes: list[Probe] = Field(default=[], description="Point probes.")
+    snapshots: Snapshots = Field(default=Snapshots(), description="Particle snapshots.")
+    restart: Restart = Field(default=Restart(), description="Restart dumps.")
+
+    @model_validator(mode="after")
+    def _unique_probe_names(self) -> Output:
+        seen: set[str] = set()
+        problems = []
+        for index, probe in enumerate(self.probes):
+            if probe.name in seen:
+                problems.append((("probes", index, "name"), f"duplicate probe name {probe.name!r}"))
+            seen.add(probe.name)
+        if problems:
+            raise SpecProblems(problems)
+        return self
+
+
+# --- the run spec ------------------------------------------------------------
+
+
+class RunSpec(_Model):
+    """One SPH run: materials, regions, numerics and output, in the spec's unit system."""
+
+    title: str = Field(default="sphstudy run", description="Title written into the outputs.")
+    units: Literal["cgs", "si"] = Field(
+        default="cgs", description="Unit system of every quantity in the spec."
+    )
+    dimension: Int = Field(
+        description="Number of space dimensions: 1 (uniaxial strain) or 2 (plane strain).",
+        json_schema_extra={"enum": [1, 2]},
+    )
+    cylindrical: bool = Field(
+        default=False, description="2D axisymmetric geometry (not supported yet; must be false)."
+    )
+    materials: Materials = Field(description="Named EOS and strength parameter sets.")
+    regions: dict[Identifier, Region] = Field(
+        min_length=1,
+        description="Regions by name, in the order their particles are numbered.",
+        json_schema_extra={"additionalProperties": False},  # names must match the pattern
+    )
+    groups: dict[Identifier, Annotated[list[str], Field(min_length=1)]] = Field(
+        default={},
+        description="Groups by name, each a list of region names; a region is in at most "
+        "one group. Disconnects act between groups.",
+        json_schema_extra={"additionalProperties": False},
+    )
+    coupling: Coupling = Field(default=Coupling(), description="Group coupling and failure.")
+    particles: Particles = Field(description="Particle count or spacing, and lattice.")
+    smoothing: Smoothing = Field(default=Smoothing(), description="Smoothing length.")
+    kernel: Literal["cubic_spline"] = Field(
+        default="cubic_spline", description="SPH kernel (cubic B-spline, support 2h)."
+    )
+    density_method: Literal["continuity", "sum_mW"] = Field(
+        default="continuity",
+        description="Evolve density by the continuity equation or compute it as sum m W.",
+    )
+    viscosity: Viscosity = Field(default=Viscosity(), description="Artificial viscosity.")
+    control: Control = Field(description="Stopping and time-step control.")
+    output: Output = Field(default=Output(), description="History, probes, snapshots, restarts.")
+
+    @field_validator("dimension")
+    @classmethod
+    def _supported_dimension(cls, dimension: int) -> int:
+        if dimension == 3:
+            raise ValueError("3D is not supported yet (dimension must be 1 or 2)")
+        if dimension not in (1, 2):
+            raise ValueError(f"dimension must be 1 or 2, not {dimension}")
+        return dimension
+
+    @field_validator("cylindrical")
+    @classmethod
+    def _not_axisymmetric(cls, cylindrical: bool) -> bool:
+        if cylindrical:
+            raise ValueError("axisymmetric (cylindrical) runs are not supported yet")
+        return cylindrical
+
+    @model_validator(mode="after")
+    def _check_whole_spec(self) -> RunSpec:
+        problems = [problem for check in _SPEC_CHECKS for problem in check(self)]
+        if problems:
+            raise SpecProblems(problems)
+        return self
+
+    def has_strength(self) -> bool:
+        """True when at least one region has a strength model."""
+        return any(region.strength is not None for region in self.regions.values())
+
+    def to_json(self) -> str:
+        """The full spec as JSON, with field names as users write them (`yield`)."""
+        return self.model_dump_json(by_alias=True)
+
+
+# --- whole-spec checks: each yields (location, reason) -----------------------
+
+Problem = tuple[Loc, str]
+
+
+def _unknown(kind: str, name: str, known: Any) -> str:
+    names = ", ".join(repr(n) for n in known) or "none defined"
+    return f"unknown {kind} {name!r} (known: {names})"
+
+
+def _check_material_names(spec: RunSpec) -> Iterator[Problem]:
+    for name, region in spec.regions.items():
+        if region.eos not in spec.materials.eos:
+            yield ("regions", name, "eos"), _unknown("eos", region.eos, spec.materials.eos)
+        if region.strength is not None and region.strength not in spec.materials.strength:
+            yield (
+                ("regions", name, "strength"),
+                _unknown("strength model", region.strength, spec.materials.strength),
+            )
+
+
+def _check_groups(spec: RunSpec) -> Iterator[Problem]:
+    owner: dict[str, str] = {}
+    for group, members in spec.groups.items():
+        for index, region in enumerate(members):
+            if region not in spec.regions:
+                yield ("groups", group, index), _unknown("region", region, spec.regions)
+            elif owner.get(region) == group:
+                yield ("groups", group, index), f"region {region!r} is listed twice"
+            elif region in owner:
+                yield (
+                    ("groups", group),
+                    f"region {region!r} is already in group {owner[region]!r} "
+                    "(a region may be in one group at most)",
+                )
+            else:
+                owner[region] = group
+
+
+def _beyond_dimension(vector: list[float], dimension: int, loc: Loc) -> Iterator[Problem]:
+    for k in range(dimension, 3):
+        if vector[k] != 0:
+            yield (*loc, k), f"{_AXES[k]} component must be 0 in {dimension}D"
+
+
+def _check_dimension(spec: RunSpec) -> Iterator[Problem]:
+    d = spec.dimension
+    for name, region in spec.regions.items():
+        at = ("regions", name)
+        shape = region.shape
+        if isinstance(shape, Box):
+            if len(shape.lower) != d:
+                yield (
+                    (*at, "shape", "lower"),
+                    f"a box needs {d} components per corner in {d}D, got {len(shape.lower)}",
+                )
+        elif d < 2:
+            yield (*at, "shape", "type"), f"a {shape.type} needs dimension 2; in 1D use a box"
+        yield from _beyond_dimension(region.velocity, d, (*at, "velocity"))
+        for index, step in enumerate(region.transforms):
+            step_at = (*at, "transforms", index)
+            if step.translate is not None:
+                yield from _beyond_dimension(step.translate, d, (*step_at, "translate"))
+            elif d == 1:
+                yield (*step_at, "rotate"), "rotation is not allowed in 1D"
+            elif d == 2 and (step.rotate[0] != 0 or step.rotate[1] != 0):
+                yield (
+                    (*step_at, "rotate"),
+                    "in 2D only rotation about z is allowed (ax and ay must be 0)",
+                )
+    for index, probe in enumerate(spec.output.probes):
+        yield from _beyond_dimension(probe.position, d, ("output", "probes", index, "position"))
+
+
+def _output_variable_lists(spec: RunSpec) -> Iterator[tuple[Loc, list[str]]]:
+    for index, probe in enumerate(spec.output.probes):
+        yield ("output", "probes", index, "variables"), probe.variables
+    yield ("output", "snapshots", "variables"), spec.output.snapshots.variables
+
+
+def _check_output_variables(spec: RunSpec) -> Iterator[Problem]:
+    strength = spec.has_strength()
+    for at, variables in _output_variable_lists(spec):
+        for index, variable in enumerate(variables):
+            if variable in STRENGTH_VARIABLES and not strength:
+                yield (*at, index), f"{variable!r} needs a region with strength (none has one)"
+            if variable == "damage" and spec.coupling.failure == "none":
+                yield (*at, index), "'damage' needs a failure model (coupling.failure is 'none')"
+
+
+def _check_coupling(spec: RunSpec) -> Iterator[Problem]:
+    coupling = spec.coupling
+    if coupling.factors and not coupling.disconnect_objects:
+        yield ("coupling", "factors"), "factors given but disconnect_objects is false"
+    pairs: dict[frozenset[str], int] = {}
+    for index, item in enumerate(coupling.factors):
+        at = ("coupling", "factors", index)
+        for k, group in enumerate(item.groups):
+            if group not in spec.groups:
+                yield (*at, "groups", k), _unknown("group", group, spec.groups)
+        pair = frozenset(item.groups)
+        if pair in pairs:
+            yield (
+                (*at, "groups"),
+                f"groups {sorted(pair)} already have a factor (coupling.factors.{pairs[pair]})",
+            )
+        else:
+            pairs[pair] = index
+
+
+def _refuse_unimplemented_disconnects(spec: RunSpec) -> Iterator[Problem]:
+    """Until the disconnect model lands in the solver: delete this check, and its entry below."""
+    reason = "not supported yet: disconnects and failure come with the disconnect model"
+    coupling = spec.coupling
+    if coupling.disconnect_objects:
+        yield ("coupling", "disconnect_objects"), reason
+    if coupling.disconnect_damage:
+        yield ("coupling", "disconnect_damage"), reason
+    if coupling.failure != "none":
+        yield ("coupling", "failure"), reason
+
+
+_SPEC_CHECKS: tuple[Callable[[RunSpec], Iterator[Problem]], ...] = (
+    _check_material_names,
+    _check_groups,
+    _check_dimension,
+    _check_output_variables,
+    _check_coupling,
+    _refuse_unimplemented_disconnects,
+)
