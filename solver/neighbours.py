@@ -14,7 +14,7 @@ MAX_CELLS_PER_PARTICLE = 4
 
 @njit(cache=True)
 def build_cells(x, support):
-    """Bin particles into cells of side >= ``support``.
+    """Bin particles into cells of side >= ``support``. Positions must be finite.
 
     Returns ``(origin, size, ncx, ncy, start, order)``: particle ``order[start[c]:start[c+1]]``
     lie in cell ``c = cy * ncx + cx``.
@@ -35,12 +35,11 @@ def build_cells(x, support):
                 hi[a] = x[i, a]
     size = support
     maxcells = MAX_CELLS_PER_PARTICLE * n + 16
-    while True:
-        ncx = int((hi[0] - lo[0]) / size) + 1
-        ncy = int((hi[1] - lo[1]) / size) + 1 if dim > 1 else 1
-        if ncx * ncy <= maxcells:
-            break
+    # the cap is tested in floating point: far-flung particles must not overflow integers
+    while ((hi[0] - lo[0]) / size + 1.0) * ((hi[1] - lo[1]) / size + 1.0) > maxcells:
         size *= 2.0
+    ncx = int((hi[0] - lo[0]) / size) + 1
+    ncy = int((hi[1] - lo[1]) / size) + 1 if dim > 1 else 1
     ncell = ncx * ncy
     cell = np.empty(n, dtype=np.int64)
     count = np.zeros(ncell + 1, dtype=np.int64)

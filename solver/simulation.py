@@ -111,6 +111,14 @@ def _update(y, a, x, out):
 
 
 @njit(cache=True)
+def _all_finite(a):
+    for v in a.reshape(-1):
+        if not np.isfinite(v):
+            return False
+    return True
+
+
+@njit(cache=True)
 def _scan(x, v, rho, e, h, csq, mat, table, mumax, dv, alpha, beta, cfl, cf):
     """Time step candidate and health in one pass: (dt, max |v|, first non-finite index)."""
     n, dim = x.shape
@@ -242,6 +250,9 @@ class Simulation:
         for name in self._integrated():
             _update(getattr(s, name), half, getattr(s, self._rate_of[name]), self._half[name])
         _update(s.x, dt, self._half["v"], s.x)
+        if not _all_finite(s.x):  # no neighbour search on a broken state
+            self.status = "non-finite positions"
+            return
         for name in self._integrated():
             _update(self._half[name], half, getattr(s, self._rate_of[name]), getattr(s, name))
         if s.strength:

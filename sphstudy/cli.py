@@ -27,17 +27,22 @@ err = Console(stderr=True)
 EXIT_SPEC, EXIT_UNSTABLE, EXIT_INTERRUPTED = 1, 3, 130
 
 
+def _fail(exc, path):
+    """Print a spec error, one problem a line, verbatim, and exit 1."""
+    if exc.source is None:
+        exc.source = str(path)
+    for line in exc.lines():
+        err.print(Text.assemble(("error", "red"), ": ", line), highlight=False, soft_wrap=True)
+    raise typer.Exit(EXIT_SPEC)
+
+
 def _load(path):
     """Load and fully check a spec (particles included), or exit 1 with the problems."""
     try:
         spec = load_spec(path)
         scene = build_scene(spec)
     except SpecError as exc:
-        if exc.source is None:
-            exc.source = str(path)
-        for line in exc.lines():
-            err.print(f"[red]error[/red]: {line}", markup=True, highlight=False, soft_wrap=True)
-        raise typer.Exit(EXIT_SPEC)
+        _fail(exc, path)
     return spec, scene
 
 
@@ -67,10 +72,10 @@ def run(
     """Run a spec and write one netCDF4 result file."""
     s, _ = _load(spec)
     if output.exists() and not overwrite:
-        err.print(f"[red]error[/red]: {output} exists; pass --overwrite to replace it")
+        err.print(Text.assemble(("error", "red"), f": {output} exists; pass --overwrite to replace it"))
         raise typer.Exit(EXIT_SPEC)
     if resume and not restart_path(output).exists():
-        err.print(f"no restart dump at {restart_path(output)}; starting from t = 0")
+        err.print(f"no restart dump at {restart_path(output)}; starting from t = 0", markup=False)
     progress = Progress(TextColumn("[bold]t = {task.fields[t]:.4g}"), BarColumn(),
                         TextColumn("{task.percentage:>5.1f}%"), TextColumn("step {task.fields[step]}"),
                         _StepsPerSecond(), TimeRemainingColumn(), console=err, disable=quiet,
@@ -90,13 +95,16 @@ def run(
             tree = run_spec(s, output, resume=resume, overwrite=overwrite, progress=report,
                             command=["sphstudy", *sys.argv[1:]])
         except KeyboardInterrupt:
-            err.print(f"interrupted; resume with --resume (restart dump {restart_path(output)})")
+            err.print(f"interrupted; resume with --resume (restart dump {restart_path(output)})",
+                      markup=False)
             raise typer.Exit(EXIT_INTERRUPTED)
+        except SpecError as exc:
+            _fail(exc, spec)
     a = tree.attrs
     msg = (f"{output}: {a['status']} at t = {a['end_time']:.6g} after {a['steps']} steps, "
            f"{a['wall_time']:.1f} s wall, {a['particle_steps_per_second']:.3g} particle-steps/s")
     if a["status"] != "completed":
-        err.print(f"[yellow]{msg}[/yellow]\nreason: {a['reason']}")
+        err.print(Text(f"{msg}\nreason: {a['reason']}", style="yellow"))
         raise typer.Exit(EXIT_UNSTABLE)
     typer.echo(msg)
 

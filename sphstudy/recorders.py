@@ -35,6 +35,34 @@ class Cadence:
             self.next = (np.floor(t / self.interval + 1e-9) + 1.0) * self.interval
 
 
+class Columns:
+    """Records of equal-shaped values, stored column-wise in arrays that grow by doubling.
+
+    Appending is amortised O(1) and a restart dump pickles a few arrays, not thousands
+    of small records.
+    """
+
+    def __init__(self):
+        self.n = 0
+        self.data = {}
+
+    def append(self, record):
+        if not self.data:
+            self.data = {k: np.empty((64, *np.shape(v)), dtype=np.asarray(v).dtype)
+                         for k, v in record.items()}
+        if self.n == len(next(iter(self.data.values()))):
+            self.data = {k: np.concatenate([a, np.empty_like(a)]) for k, a in self.data.items()}
+        for k, v in record.items():
+            self.data[k][self.n] = v
+        self.n += 1
+
+    def last(self, key):
+        return self.data[key][self.n - 1] if self.n else None
+
+    def __getitem__(self, key):
+        return self.data[key][: self.n]
+
+
 def _attrs(table, name, system):
     quantity, long_name = table[name]
     return {"units": unit(system, quantity), "long_name": long_name}
@@ -46,11 +74,11 @@ class History:
     def __init__(self, interval, nregion):
         self.cadence = Cadence(interval)
         self.nregion = nregion
-        self.rows = []
+        self.rows = Columns()
 
     def sample(self, sim, wall, force):
         s = sim.state
-        if not self.cadence.due(s.t, force) or (self.rows and self.rows[-1]["step"] == s.step):
+        if not self.cadence.due(s.t, force) or self.rows.last("step") == s.step:
             return
         row = diagnostics.history_row(s, self.nregion)
         row["wall_time"] = wall
@@ -63,14 +91,14 @@ class History:
         dims = {0: ("time",), 1: ("time", "axis"), 2: ("time", "region", "axis")}
         data = {}
         for name in HISTORY:
-            values = np.array([r[name] for r in self.rows])
+            values = self.rows[name]
             if name.startswith("region_"):
                 d = ("time", "region") if values.ndim == 2 else dims[2]
             else:
                 d = dims[values.ndim - 1]
             data[name] = xr.Variable(d, values, _attrs(HISTORY, name, system))
         coords = {
-            "time": ("time", np.array([r["time"] for r in self.rows]),
+            "time": ("time", self.rows["time"],
                      {"units": unit(system, "time"), "long_name": "simulated time"}),
             "region": ("region", np.array(scene.region_names)),
             "axis": ("axis", np.array(AXES[:dim])),
@@ -88,8 +116,7 @@ class Probe:
         self.position = np.array(spec_probe.position[: scene.numerics.dim], dtype=float)
         self.particle = diagnostics.nearest_particle(scene.state.x, self.position)
         self.cadence = Cadence(interval)
-        self.times = []
-        self.samples = []
+        self.samples = Columns()
 
     def _values(self, sim):
         s = sim.state
@@ -109,19 +136,18 @@ class Probe:
 
     def sample(self, sim, wall, force):
         s = sim.state
-        if not self.cadence.due(s.t, force) or (self.times and self.times[-1][1] == s.step):
+        if not self.cadence.due(s.t, force) or self.samples.last("step") == s.step:
             return
-        self.times.append((s.t, s.step))
-        self.samples.append(self._values(sim))
+        self.samples.append({"time": s.t, "step": s.step, **self._values(sim)})
         self.cadence.taken(s.t)
 
     def dataset(self, scene, system):
         data = {}
         for name in self.variables:
-            values = np.array([smp[name] for smp in self.samples])
+            values = self.samples[name]
             d = ("time", "component") if values.ndim == 2 else ("time",)
             data[name] = xr.Variable(d, values, _attrs(PARTICLE, name, system))
-        coords = {"time": ("time", np.array([t for t, _ in self.times]),
+        coords = {"time": ("time", self.samples["time"],
                            {"units": unit(system, "time"), "long_name": "simulated time"})}
         if "stressd" in self.variables:
             coords["component"] = ("component", np.array(derived.STRESS_COMPONENTS))

@@ -104,7 +104,8 @@ def run(spec, output=None, *, resume=False, overwrite=False, progress=None, comm
             wall = time.perf_counter() - start
             done = sim.status is not None or s.t >= ctl.max_time or (
                 ctl.max_steps is not None and s.step >= ctl.max_steps)
-            recorders.sample(sim, wall, force=done)
+            if sim.status is None:  # a failed step is not a result: keep the last good one
+                recorders.sample(sim, wall, force=done)
             if not done and restart.due(s.t):
                 restart.advance(s.t)
                 restart.write(sim, recorders, wall)

@@ -1,0 +1,127 @@
+"""Planar impact against the exact impedance match and HEL (MODEL.md section 10).
+
+The specs are the ones shipped in ``studies/``; the exact answers are computed here from
+the spec's own material parameters with ``sphstudy.exact``.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sphstudy
+from sphstudy import exact, measure
+
+STUDIES = Path(__file__).resolve().parents[1] / "studies"
+
+
+def _hugoniot(spec, region):
+    eos = spec.materials.eos[spec.regions[region].eos]
+    return exact.Hugoniot(eos.solid_density, eos.c0, eos.s)
+
+
+def _elastic(spec):
+    r = spec.regions["target"]
+    eos, st = spec.materials.eos[r.eos], spec.materials.strength[r.strength]
+    return (exact.longitudinal_speed(eos.solid_density, eos.c0, st.shear_modulus),
+            exact.hugoniot_elastic_limit(eos.solid_density, eos.c0, st.shear_modulus, st.yield_),
+            st.yield_)
+
+
+def _target_profiles(snap, k, dim, spacing):
+    """x-sorted profiles of the target along its centre line (one lattice row in 2D)."""
+    pos = snap.position.values[k]
+    select = snap.region.values == 1
+    if dim == 2:
+        select &= (pos[:, 1] > 0) & (pos[:, 1] < spacing)
+    fields = {name: snap[name].values[k] for name in snap.data_vars
+              if snap[name].dims[:2] == ("time", "particle")}
+    fields["u"] = snap.velocity.values[k][:, 0]
+    if "stressd" in fields:
+        fields["sigma"] = fields["pressure"] - fields["stressd"][:, 0]  # -sigma_xx
+        fields["sxx"] = fields["stressd"][:, 0]
+    out = {}
+    for name, values in fields.items():
+        if values.ndim == 1:
+            x, out[name] = measure.profile(pos[:, 0], values, select)
+    return x, out
+
+
+@pytest.fixture(scope="module")
+def results():
+    cache = {}
+
+    def get(name):
+        if name not in cache:
+            spec = sphstudy.load_spec(STUDIES / name)
+            cache[name] = (spec, sphstudy.run(spec))
+        return cache[name]
+
+    return get
+
+
+@pytest.mark.parametrize("name", ["planar_al_al.yaml", "planar_al_fe.yaml"])
+def test_hydro_impact_matches_impedance_match(results, name):
+    spec, tree = results(name)
+    flyer = spec.regions["flyer"]
+    ex = exact.impedance_match(_hugoniot(spec, "flyer"), _hugoniot(spec, "target"),
+                               flyer.velocity[0])
+    snap = tree["snapshots"].ds
+    times, fronts = [], []
+    for k in range(1, snap.sizes["time"]):
+        t = float(snap.time[k])
+        x, f = _target_profiles(snap, k, 1, None)
+        fronts.append(measure.leading_front(x, f["pressure"], 0.5 * ex.pressure))
+        times.append(t)
+    # the shocked target between the interface (u t) and the shock (Us t), at the end
+    xi, xs = ex.u * t, ex.shock_speed_target * t
+    lo, hi = xi + 0.25 * (xs - xi), xi + 0.75 * (xs - xi)
+    assert measure.plateau(x, f["pressure"], lo, hi) == pytest.approx(ex.pressure, rel=0.02)
+    assert measure.plateau(x, f["u"], lo, hi) == pytest.approx(ex.u, rel=0.01)
+    assert measure.front_speed(times, fronts) == pytest.approx(ex.shock_speed_target, rel=0.02)
+
+
+def test_elastic_precursor_and_hel_1d(results):
+    spec, tree = results("planar_al_al_strength.yaml")
+    c_l, hel, y = _elastic(spec)
+    snap = tree["snapshots"].ds
+    times, fronts = [], []
+    for k in range(1, snap.sizes["time"]):
+        x, f = _target_profiles(snap, k, 1, None)
+        fronts.append(measure.leading_front(x, f["sigma"], 0.5 * hel))
+        times.append(float(snap.time[k]))
+    assert measure.front_speed(times, fronts) == pytest.approx(c_l, rel=0.03)
+    # the precursor plateau: between the plastic shock and the elastic front
+    plastic = measure.leading_front(x, f["sigma"], 3.0 * hel)
+    elastic = fronts[-1]
+    gap = elastic - plastic
+    assert gap > 0.1, "the elastic precursor must have separated from the plastic shock"
+    lo, hi = plastic + 0.3 * gap, elastic - 0.3 * gap
+    assert measure.plateau(x, f["sigma"], lo, hi) == pytest.approx(hel, rel=0.03)
+    seq = np.sqrt(3.0) * f["sqrt_J2"]
+    assert measure.yield_onset_stress(x, f["sigma"], seq, y) == pytest.approx(hel, rel=0.03)
+    # behind the plastic shock the deviator sits on the yield surface: |S_xx| = 2Y/3
+    behind = (x > 0.2 * plastic) & (x < 0.8 * plastic)
+    assert np.median(np.abs(f["sxx"][behind])) == pytest.approx(2.0 * y / 3.0, rel=0.02)
+
+
+def test_plane_strain_strip_gives_the_1d_hel(results):
+    spec, tree = results("planar_al_al_strip.yaml")
+    _, hel, y = _elastic(spec)
+    snap = tree["snapshots"].ds
+    x, f = _target_profiles(snap, -1, 2, spec.particles.spacing)
+    seq = np.sqrt(3.0) * f["sqrt_J2"]
+    assert measure.yield_onset_stress(x, f["sigma"], seq, y) == pytest.approx(hel, rel=0.03)
+    # uniaxial strain on the centre line ahead of yield: S_yy = S_zz = -S_xx / 2
+    ahead = np.arange(len(x)) > np.nonzero(seq >= y * (1.0 - 1e-9))[0][-1]
+    loaded = ahead & (seq > 0.05 * y)
+    assert loaded.sum() >= 5
+    sd = _row_stressd(snap, spec.particles.spacing)
+    np.testing.assert_allclose(sd[loaded, 1], -0.5 * sd[loaded, 0], rtol=1e-3)
+    np.testing.assert_allclose(sd[loaded, 2], -0.5 * sd[loaded, 0], rtol=1e-3)
+
+
+def _row_stressd(snap, spacing):
+    pos = snap.position.values[-1]
+    row = (snap.region.values == 1) & (pos[:, 1] > 0) & (pos[:, 1] < spacing)
+    return snap.stressd.values[-1][row][np.argsort(pos[row, 0])]
