@@ -19,12 +19,12 @@ from .neighbours import cell_of
 
 
 @njit(cache=True, parallel=True)
-def pair_rates(x, v, m, rho, h, p, csq, sig, strength, continuity, kernel,
+def pair_rates(x, v, m, rho, h, p, c, sig, strength, continuity, kernel,
                alpha, beta, eps, lo, size, ncx, ncy, start, order,
                dv, drho, de, grad, nn, mumax):
     """Fill the rates of all particles.
 
-    ``sig`` is ``sigma / rho^2`` per particle (N, dim, dim) when ``strength``; otherwise
+    ``c`` is the bulk sound speed (for the viscosity). ``sig`` is ``sigma / rho^2`` per particle (N, dim, dim) when ``strength``; otherwise
     the stress is ``-P I`` and ``sig`` is not read. ``grad`` (N, dim, dim) receives
     ``G_i^ab = sum_j (m_j/rho_j) (v_j - v_i)^a dW_ij/dx_i^b`` when it has N rows.
     ``drho`` is written only when ``continuity``.
@@ -39,7 +39,7 @@ def pair_rates(x, v, m, rho, h, p, csq, sig, strength, continuity, kernel,
         vyi = v[i, 1] if two_d else 0.0
         hi = h[i]
         rhoi = rho[i]
-        ci = np.sqrt(csq[i])
+        ci = c[i]
         if strength:
             sxxi = sig[i, 0, 0]
             sxyi = sig[i, 0, 1] if two_d else 0.0
@@ -64,8 +64,8 @@ def pair_rates(x, v, m, rho, h, p, csq, sig, strength, continuity, kernel,
         cx, cy = cell_of(xi, yi, lo, size, ncx, ncy)
         for ky in range(max(cy - 1, 0), min(cy + 2, ncy)):
             for kx in range(max(cx - 1, 0), min(cx + 2, ncx)):
-                c = ky * ncx + kx
-                for k in range(start[c], start[c + 1]):
+                cell = ky * ncx + kx
+                for k in range(start[cell], start[cell + 1]):
                     j = order[k]
                     if j == i:
                         continue
@@ -89,7 +89,7 @@ def pair_rates(x, v, m, rho, h, p, csq, sig, strength, continuity, kernel,
                     pij = 0.0
                     if vdotx < 0.0:
                         mu = hij * vdotx / (r2 + eps * hij * hij)
-                        cbar = 0.5 * (ci + np.sqrt(csq[j]))
+                        cbar = 0.5 * (ci + c[j])
                         pij = (-alpha * cbar * mu + beta * mu * mu) / (0.5 * (rhoi + rho[j]))
                         if -mu > mmax:
                             mmax = -mu
@@ -144,8 +144,8 @@ def sum_density(x, m, h, kernel, lo, size, ncx, ncy, start, order, rho):
         cx, cy = cell_of(xi, yi, lo, size, ncx, ncy)
         for ky in range(max(cy - 1, 0), min(cy + 2, ncy)):
             for kx in range(max(cx - 1, 0), min(cx + 2, ncx)):
-                c = ky * ncx + kx
-                for k in range(start[c], start[c + 1]):
+                cell = ky * ncx + kx
+                for k in range(start[cell], start[cell + 1]):
                     j = order[k]
                     if j == i:
                         continue
@@ -172,8 +172,8 @@ def count_neighbours(x, h, lo, size, ncx, ncy, start, order, nn):
         cx, cy = cell_of(xi, yi, lo, size, ncx, ncy)
         for ky in range(max(cy - 1, 0), min(cy + 2, ncy)):
             for kx in range(max(cx - 1, 0), min(cx + 2, ncx)):
-                c = ky * ncx + kx
-                for k in range(start[c], start[c + 1]):
+                cell = ky * ncx + kx
+                for k in range(start[cell], start[cell + 1]):
                     j = order[k]
                     if j == i:
                         continue

@@ -170,6 +170,7 @@ class Simulation:
         self.table = np.ascontiguousarray(table, dtype=np.float64)
         self.num = numerics
         self.status = None  # None while healthy, else the reason the run stopped
+        self.broken = False  # True once the state holds non-finite values
         self.dt_candidate = np.inf
         self.vmax = 0.0
         self._adopt(state)
@@ -177,6 +178,7 @@ class Simulation:
     def _adopt(self, state):
         self.state = state
         self._sig = np.zeros_like(state.S)
+        self._c = np.zeros_like(state.csq)
         self._half = {k: np.empty_like(getattr(state, k)) for k in self._integrated()}
         self._no_plastic = np.zeros(0)
 
@@ -220,7 +222,8 @@ class Simulation:
         s.eos_limited += eos.evaluate_eos(s.rho, s.e, s.mat, self.table, s.p, s.csq)
         if s.strength:
             strength.stress_over_rho2(s.S, s.p, s.rho, self._sig)
-        forces.pair_rates(s.x, s.v, s.m, s.rho, s.h, s.p, s.csq, self._sig, s.strength,
+        np.sqrt(s.csq, out=self._c)
+        forces.pair_rates(s.x, s.v, s.m, s.rho, s.h, s.p, self._c, self._sig, s.strength,
                           not num.sum_density, num.kernel, num.alpha, num.beta, num.eps,
                           *cells, s.dv, s.drho, s.de, s.grad, s.nn, s.mumax)
         if s.strength:
@@ -228,16 +231,18 @@ class Simulation:
         if num.average_nn:
             _steer_smoothing(s.nn, float(num.average_nn), num.dim, s.h)
 
-    def _check(self, first=False):
+    def _check(self, first=False, base=None):
+        """Health and the next dt; growth is limited relative to ``base`` (the last dt)."""
         s, num = self.state, self.num
         dt, self.vmax, bad = _scan(s.x, s.v, s.rho, s.e, s.h, s.csq, s.mat, self.table, s.mumax,
                                    s.dv, num.alpha, num.beta, num.cfl, num.force_factor)
         if bad >= 0:
             self.status = f"non-finite state at particle {bad}"
+            self.broken = True
         elif self.vmax > num.max_velocity:
             self.status = f"runaway velocity {self.vmax:.6g} > {num.max_velocity:.6g}"
         if not first:
-            dt = min(dt, num.growth * s.dt)
+            dt = min(dt, num.growth * (s.dt if base is None else base))
             if dt < num.min_dt and self.status is None:
                 self.status = f"time step collapse: dt {dt:.6g} < {num.min_dt:.6g}"
         self.dt_candidate = dt
@@ -245,13 +250,15 @@ class Simulation:
     def step(self, t_end=np.inf):
         """One kick-drift-kick step, not past ``t_end``. Sets ``status`` on failure."""
         s = self.state
-        dt = min(self.dt_candidate, t_end - s.t)
+        planned = self.dt_candidate
+        dt = min(planned, t_end - s.t)
         half = 0.5 * dt
         for name in self._integrated():
             _update(getattr(s, name), half, getattr(s, self._rate_of[name]), self._half[name])
         _update(s.x, dt, self._half["v"], s.x)
         if not _all_finite(s.x):  # no neighbour search on a broken state
             self.status = "non-finite positions"
+            self.broken = True
             return
         for name in self._integrated():
             _update(self._half[name], half, getattr(s, self._rate_of[name]), getattr(s, name))
@@ -265,4 +272,4 @@ class Simulation:
         s.t = t_end if dt >= t_end - s.t else s.t + dt
         s.dt = dt
         s.step += 1
-        self._check()
+        self._check(base=planned)  # a step cut short to land on t_end is no collapse

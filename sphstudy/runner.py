@@ -8,7 +8,10 @@ dumps a restart file instead and writes no result; ``resume=True`` continues it.
 
 import os
 import pickle
+import signal
+import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -68,6 +71,44 @@ class _Restart:
         return payload
 
 
+@contextmanager
+def _interrupts_between_steps():
+    """Defer Ctrl-C to the end of the step, so a restart dump never holds half a step."""
+    flag = {"pending": False}
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+
+    def handler(signum, frame):
+        flag["pending"] = True
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _loop(sim, ctl, recorders, restart, progress, start, interrupts):
+    """Step until done; sample, dump restarts and report progress between steps."""
+    s = sim.state
+    while sim.status is None and s.t < ctl.max_time and (
+            ctl.max_steps is None or s.step < ctl.max_steps):
+        sim.step(ctl.max_time)
+        wall = time.perf_counter() - start
+        done = sim.status is not None or s.t >= ctl.max_time or (
+            ctl.max_steps is not None and s.step >= ctl.max_steps)
+        if not sim.broken:  # a state holding NaN is not a result: keep the last good one
+            recorders.sample(sim, wall, force=done)
+        if not done and restart.due(s.t):
+            restart.advance(s.t)
+            restart.write(sim, recorders, wall)
+        if progress is not None:
+            progress(s, ctl.max_time)
+        if interrupts["pending"]:
+            raise KeyboardInterrupt
+
+
 def run(spec, output=None, *, resume=False, overwrite=False, progress=None, command=None):
     """Run ``spec``; write the result to ``output`` (netCDF4) when given; return the tree.
 
@@ -95,29 +136,15 @@ def run(spec, output=None, *, resume=False, overwrite=False, progress=None, comm
         recorders.sample(sim, 0.0, force=True)
     start = time.perf_counter() - wall0
     steps0 = sim.state.step
-    s = sim.state
-    interrupted = False
     try:
-        while sim.status is None and s.t < ctl.max_time and (ctl.max_steps is None or s.step < ctl.max_steps):
-            sim.step(ctl.max_time)
-            s = sim.state
-            wall = time.perf_counter() - start
-            done = sim.status is not None or s.t >= ctl.max_time or (
-                ctl.max_steps is not None and s.step >= ctl.max_steps)
-            if sim.status is None:  # a failed step is not a result: keep the last good one
-                recorders.sample(sim, wall, force=done)
-            if not done and restart.due(s.t):
-                restart.advance(s.t)
-                restart.write(sim, recorders, wall)
-            if progress is not None:
-                progress(s, ctl.max_time)
+        with _interrupts_between_steps() as interrupts:
+            _loop(sim, ctl, recorders, restart, progress, start, interrupts)
     except KeyboardInterrupt:
-        interrupted = True
-    wall = time.perf_counter() - start
-    if interrupted:
         if restart.path is not None:
-            restart.write(sim, recorders, wall)
-        raise KeyboardInterrupt
+            restart.write(sim, recorders, time.perf_counter() - start)
+        raise
+    wall = time.perf_counter() - start
+    s = sim.state
     nsteps = s.step
     summary = {
         "status": "completed" if sim.status is None else "unstable",

@@ -7,7 +7,6 @@ it was interrupted in-process (Ctrl-C: the runner dumps and re-raises) or killed
 
 from __future__ import annotations
 
-import os
 import pickle
 import signal
 import subprocess
@@ -103,9 +102,6 @@ def test_resume_twice_interrupted_is_bit_identical(tmp_path):
     _assert_same_result(a, sphstudy.run(spec, out, resume=True))
 
 
-@pytest.mark.xfail(strict=True, reason="runner.run catches a Ctrl-C that lands inside "
-                   "Simulation.step and dumps the half-updated state; resuming it gives another "
-                   "answer (defer SIGINT to the end of the step, or keep the last periodic dump)")
 def test_ctrl_c_in_the_middle_of_a_step_still_resumes_bit_identical(tmp_path, monkeypatch):
     from solver.simulation import Simulation
 
@@ -269,15 +265,16 @@ def test_unstable_run_writes_its_result_and_exits_3(tmp_path, spec_file, cli):
         steps = attrs["steps"]  # the step that failed
         assert 10 < steps < 285  # stopped mid-run, not at the start
         assert f"(step {steps}," in attrs["reason"]
-        # Every good step is in the history (interval 0); the failed step itself is not kept.
+        # Every step is in the history (interval 0), the flagged one too: its state is
+        # finite (only a state holding NaN is left out); the snapshots end on it.
         history = tree["history"].ds
-        assert history["step"].values.tolist() == list(range(steps))
-        assert history["time"].values[-1] < attrs["end_time"] < 5.0e-6
+        assert history["step"].values.tolist() == list(range(steps + 1))
+        assert history["time"].values[-1] == attrs["end_time"] < 5.0e-6
         assert np.isfinite(history["total_energy"].values).all()
         snapshots = tree["snapshots"].ds
-        assert snapshots["step"].values[0] == 0 and snapshots["step"].values[-1] < steps
+        assert snapshots["step"].values[0] == 0 and snapshots["step"].values[-1] == steps
         probe = tree["probes"]["interface"].ds
-        assert probe.sizes["time"] == steps
+        assert probe.sizes["time"] == steps + 1
 
 
 def test_unstable_run_through_the_api(tmp_path):
@@ -296,4 +293,13 @@ def test_time_step_collapse_is_unstable(tmp_path, spec_file, cli):
         assert tree.attrs["status"] == "unstable"
         assert tree.attrs["reason"].startswith("time step collapse: dt ")
         assert "< 1.7e-08 (step 1," in tree.attrs["reason"]
-        assert tree["history"].ds["step"].values.tolist() == [0]  # the failed step is not kept
+        assert tree["history"].ds["step"].values.tolist() == [0, 1]  # finite, so it is kept
+
+
+def test_a_last_step_clipped_to_max_time_is_not_a_collapse():
+    first = sphstudy.run(parse_spec(tiny_spec(control={"max_steps": 100})))
+    t100 = float(first["history"].ds["time"].values[-1])
+    # The last step is 1e-15 s long: far below 1e-4 of dt, but only because max_time ends it.
+    tree = sphstudy.run(parse_spec(tiny_spec(control={"max_time": t100 + 1.0e-15})))
+    assert tree.attrs["status"] == "completed", tree.attrs["reason"]
+    assert tree.attrs["steps"] == 101
