@@ -132,8 +132,9 @@ def pair_rates(x, v, m, rho, h, p, c, sig, strength, continuity, kernel,
 
 
 @njit(cache=True, parallel=True)
-def sum_density(x, m, h, kernel, lo, size, ncx, ncy, start, order, rho):
-    """``rho_i = sum_j m_j W_ij``, self term included (density method ``sum_mW``)."""
+def kernel_sum(x, m, h, kernel, lo, size, ncx, ncy, start, order, rho, nn):
+    """``rho_i = sum_j m_j W_ij`` (self term included; density method ``sum_mW``) and the
+    neighbour count ``nn_i`` (``j != i`` within the pair support ``2 h_ij``)."""
     n, dim = x.shape
     two_d = dim > 1
     for i in prange(n):
@@ -141,6 +142,7 @@ def sum_density(x, m, h, kernel, lo, size, ncx, ncy, start, order, rho):
         yi = x[i, 1] if two_d else 0.0
         hi = h[i]
         acc = m[i] * kernel_w(kernel, 0.0, hi, dim)
+        count = 0
         cx, cy = cell_of(xi, yi, lo, size, ncx, ncy)
         for ky in range(max(cy - 1, 0), min(cy + 2, ncy)):
             for kx in range(max(cx - 1, 0), min(cx + 2, ncx)):
@@ -156,30 +158,6 @@ def sum_density(x, m, h, kernel, lo, size, ncx, ncy, start, order, rho):
                     rs = SUPPORT * hij
                     if r2 < rs * rs:
                         acc += m[j] * kernel_w(kernel, np.sqrt(r2), hij, dim)
-        rho[i] = acc
-
-
-@njit(cache=True, parallel=True)
-def count_neighbours(x, h, lo, size, ncx, ncy, start, order, nn):
-    """Number of neighbours ``j != i`` within the pair support ``2 h_ij``."""
-    n, dim = x.shape
-    two_d = dim > 1
-    for i in prange(n):
-        xi = x[i, 0]
-        yi = x[i, 1] if two_d else 0.0
-        hi = h[i]
-        count = 0
-        cx, cy = cell_of(xi, yi, lo, size, ncx, ncy)
-        for ky in range(max(cy - 1, 0), min(cy + 2, ncy)):
-            for kx in range(max(cx - 1, 0), min(cx + 2, ncx)):
-                cell = ky * ncx + kx
-                for k in range(start[cell], start[cell + 1]):
-                    j = order[k]
-                    if j == i:
-                        continue
-                    dx = xi - x[j, 0]
-                    dy = yi - x[j, 1] if two_d else 0.0
-                    rs = SUPPORT * 0.5 * (hi + h[j])
-                    if dx * dx + dy * dy < rs * rs:
                         count += 1
+        rho[i] = acc
         nn[i] = count

@@ -204,8 +204,9 @@ class Simulation:
         """Settle h (for ``average_nn``), evaluate the rates at t = 0 and the first dt."""
         s, num = self.state, self.num
         if num.average_nn:
+            scratch = np.empty_like(s.rho)
             for _ in range(30):
-                forces.count_neighbours(s.x, s.h, *self._cells(), s.nn)
+                forces.kernel_sum(s.x, s.m, s.h, num.kernel, *self._cells(), scratch, s.nn)
                 _steer_smoothing(s.nn, float(num.average_nn), num.dim, s.h)
         self.evaluate()
         self._check(first=True)
@@ -218,7 +219,7 @@ class Simulation:
             _smoothing_from_density(s.m, s.rho, num.h_inp, num.dim, s.h)
         cells = self._cells()
         if num.sum_density:
-            forces.sum_density(s.x, s.m, s.h, num.kernel, *cells, s.rho)
+            forces.kernel_sum(s.x, s.m, s.h, num.kernel, *cells, s.rho, s.nn)
         s.eos_limited += eos.evaluate_eos(s.rho, s.e, s.mat, self.table, s.p, s.csq)
         if s.strength:
             strength.stress_over_rho2(s.S, s.p, s.rho, self._sig)

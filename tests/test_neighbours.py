@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from solver.forces import count_neighbours
+from solver.forces import kernel_sum
+from solver.kernels import CUBIC_SPLINE
 from solver.kernels import SUPPORT
 from solver.neighbours import MAX_CELLS_PER_PARTICLE, build_cells
 
@@ -35,7 +36,7 @@ def cell_counts(x, h):
     x = np.ascontiguousarray(x, dtype=np.float64)
     cells = build_cells(x, SUPPORT * h.max())
     nn = np.full(len(x), -1, dtype=np.int64)
-    count_neighbours(x, h, *cells, nn)
+    kernel_sum(x, np.ones(len(x)), h, CUBIC_SPLINE, *cells, np.empty(len(x)), nn)
     return nn, cells
 
 

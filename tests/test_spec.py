@@ -16,6 +16,7 @@ from sphstudy.errors import SpecError, SpecProblems, from_validation_error
 from sphstudy.loading import dump_spec, load_spec, parse_spec
 from sphstudy.schema import SCHEMA_MODELS, render_schemas, schemas, write_schemas
 from sphstudy.spec import MAX_PARTICLES, RunSpec
+from sphstudy.testing import drop, put
 
 SEED_YAML = """\
 title: disconnect factor seed scene (no disconnects)
@@ -80,29 +81,6 @@ ONE_D = {
 
 def seed() -> dict[str, Any]:
     return copy.deepcopy(SEED)
-
-
-def _split(path: str) -> list[str | int]:
-    return [int(p) if p.lstrip("-").isdigit() else p for p in path.split(".")]
-
-
-def put(data: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
-    """Set `value` at a dotted path (list indexes as integers), creating mappings as needed."""
-    *parents, last = _split(path)
-    node: Any = data
-    for part in parents:
-        node = node.setdefault(part, {}) if isinstance(node, dict) else node[part]
-    node[last] = value
-    return data
-
-
-def drop(data: dict[str, Any], path: str) -> dict[str, Any]:
-    *parents, last = _split(path)
-    node: Any = data
-    for part in parents:
-        node = node[part]
-    del node[last]
-    return data
 
 
 def problems_of(data: Any) -> dict[str, str]:
