@@ -20,7 +20,8 @@ def eos_now(state, table, idx):
     """Pressure and c^2 of the state as it is (the rates saw the predicted state)."""
     p = np.empty(len(idx))
     csq = np.empty(len(idx))
-    eos.evaluate_eos(state.rho[idx], state.e[idx], state.mat[idx], table, p, csq)
+    damage = state.damage[idx] if state.damage.shape[0] else state.damage
+    eos.evaluate_eos(state.rho[idx], state.e[idx], state.mat[idx], table, p, csq, damage)
     return p, csq
 
 
@@ -98,6 +99,8 @@ def particle_variables(state, table, names, idx):
             out[name] = _equivalent_strain_rate(state, idx)
         elif name == "yield":
             out[name] = table[state.mat[idx], YIELD]
+        elif name == "damage":
+            out[name] = state.damage[idx]
         elif name == "shear_modulus":
             out[name] = table[state.mat[idx], SHEAR]
         else:

@@ -71,3 +71,26 @@ def interpolate(x, m, rho, h, values, point, kernel):
             for k in range(values.shape[1]):
                 out[k] += w * values[j, k]
     return out
+
+
+@njit(cache=True)
+def mean_nearest_distance(x, a, b):
+    """Mean over particles ``a`` of the distance to their nearest particle in ``b``."""
+    dim = x.shape[1]
+    total = 0.0
+    for i in a:
+        best = np.inf
+        for j in b:
+            r2 = 0.0
+            for d in range(dim):
+                dd = x[i, d] - x[j, d]
+                r2 += dd * dd
+            if r2 < best:
+                best = r2
+        total += np.sqrt(best)
+    return total / max(len(a), 1)
+
+
+def group_pair_counts(stats, group, a, b):
+    """Neighbour pairs between groups a and b: all, in tension, cut, partially coupled."""
+    return stats[group == a, b, :].sum(axis=0)

@@ -59,12 +59,25 @@ def linear_us_up(rho, e, row):
 
 
 @njit(cache=True, parallel=True)
-def evaluate_eos(rho, e, mat, table, p, csq):
-    """Fill ``p`` and ``csq`` for all particles; return how many were limited."""
+def evaluate_eos(rho, e, mat, table, p, csq, damage):
+    """Fill ``p`` and ``csq`` for all particles; return how many were limited.
+
+    With the ``pmin`` failure model ``damage`` has a row per particle (else none): a
+    particle whose pressure reaches a negative ``pmin`` is failed (damage 1) from then on,
+    and a failed particle carries no tension (``P >= 0``). A material with ``pmin = 0``
+    carries no tension anyway and never fails by this model.
+    """
     n = rho.shape[0]
+    failure = damage.shape[0] == n
     nlim = 0
     for i in prange(n):
         pi, ci, lim = linear_us_up(rho[i], e[i], table[mat[i]])
+        if failure:
+            pmin = table[mat[i], PMIN]
+            if damage[i] < 1.0 and pmin < 0.0 and pi <= pmin:
+                damage[i] = 1.0
+            if damage[i] >= 1.0 and pi < 0.0:
+                pi = 0.0
         p[i] = pi
         csq[i] = ci
         if lim:

@@ -7,32 +7,50 @@ count and the largest viscous ``|mu_ij|`` (for the time step). Every pair term i
 antisymmetric (momentum) or symmetric (the rest) in i and j, so the sums conserve mass,
 momentum and energy to round-off.
 
+Every pair term is multiplied by the pair weight ``w_ij`` of ``coupling.py`` (through
+``m_j w_ij``); a scene without groups or failure never evaluates it, and ``w = 1`` is an
+exact multiplication, so factor 0 reproduces a welded run bit for bit.
+
 Vectors and tensors are held in scalars (x and y parts), so the loop allocates nothing;
 in 1D the y parts are zero. Coordinates are ``x[:, :dim]`` with dim 1 or 2.
+
+``links`` bundles the coupling inputs ``(group, factors, damage, objects, cut_damaged,
+criterion)``: the group index of each particle (N rows when the scene has two or more
+groups, else none; -1 for no group), the factor table ``F[a, b]``, the damage of each
+particle (N rows with a failure model, else none), whether group disconnects apply,
+whether damage disconnects apply, and the tension criterion code.
 """
 
 import numpy as np
 from numba import njit, prange
 
+from .coupling import CROSS, CUT, PARTIAL, TENSION, in_tension, pair_weight
 from .kernels import SUPPORT, kernel_dw, kernel_w
 from .neighbours import cell_of
 
 
 @njit(cache=True, parallel=True)
 def pair_rates(x, v, m, rho, h, p, c, sig, strength, continuity, kernel,
-               alpha, beta, eps, lo, size, ncx, ncy, start, order,
-               dv, drho, de, grad, nn, mumax):
+               alpha, beta, eps, lo, size, ncx, ncy, start, order, links,
+               dv, drho, de, grad, nn, mumax, stats):
     """Fill the rates of all particles.
 
     ``c`` is the bulk sound speed (for the viscosity). ``sig`` is ``sigma / rho^2`` per particle (N, dim, dim) when ``strength``; otherwise
     the stress is ``-P I`` and ``sig`` is not read. ``grad`` (N, dim, dim) receives
     ``G_i^ab = sum_j (m_j/rho_j) (v_j - v_i)^a dW_ij/dx_i^b`` when it has N rows.
-    ``drho`` is written only when ``continuity``.
+    ``drho`` is written only when ``continuity``. ``stats[i, b]`` (N rows with groups)
+    counts i's neighbours in group b: all, in tension, cut (w = 0), partial (w != 0, 1).
     """
     n, dim = x.shape
     two_d = dim > 1
     keep_grad = grad.shape[0] == n
+    group, factors, damage, objects, cut_damaged, criterion = links
+    grouped = group.shape[0] == n
+    dmg = cut_damaged and damage.shape[0] == n
     for i in prange(n):
+        gi = group[i] if grouped else -1
+        if grouped:
+            stats[i, :, :] = 0
         xi = x[i, 0]
         yi = x[i, 1] if two_d else 0.0
         vxi = v[i, 0]
@@ -94,6 +112,23 @@ def pair_rates(x, v, m, rho, h, p, c, sig, strength, continuity, kernel,
                         if -mu > mmax:
                             mmax = -mu
                     mj = m[j]
+                    if grouped or dmg:
+                        gj = group[j] if grouped else -1
+                        cross = gi >= 0 and gj >= 0 and gi != gj
+                        failed = dmg and (damage[i] >= 1.0 or damage[j] >= 1.0)
+                        if cross or failed:
+                            tense = in_tension(criterion, i, j, dx / r, dy / r, vdotx, sig,
+                                               rho, p, strength, two_d)
+                            w = pair_weight(tense, gi, gj, factors, objects, failed)
+                            mj *= w
+                            if cross:
+                                stats[i, gj, CROSS] += 1
+                                if tense:
+                                    stats[i, gj, TENSION] += 1
+                                if w == 0.0:
+                                    stats[i, gj, CUT] += 1
+                                elif w != 1.0:
+                                    stats[i, gj, PARTIAL] += 1
                     if strength:
                         sxx = sxxi + sig[j, 0, 0]
                         sxy = sxyi + (sig[j, 0, 1] if two_d else 0.0)
@@ -132,12 +167,21 @@ def pair_rates(x, v, m, rho, h, p, c, sig, strength, continuity, kernel,
 
 
 @njit(cache=True, parallel=True)
-def kernel_sum(x, m, h, kernel, lo, size, ncx, ncy, start, order, rho, nn):
-    """``rho_i = sum_j m_j W_ij`` (self term included; density method ``sum_mW``) and the
-    neighbour count ``nn_i`` (``j != i`` within the pair support ``2 h_ij``)."""
+def kernel_sum(x, v, m, h, rho, p, sig, strength, kernel, lo, size, ncx, ncy, start, order,
+               links, rho_sum, nn):
+    """``rho_sum_i = sum_j w_ij m_j W_ij`` (self term included; density method ``sum_mW``)
+    and the neighbour count ``nn_i`` (``j != i`` within the pair support ``2 h_ij``).
+
+    The tension test of ``w_ij`` reads ``rho``, ``p`` and ``sig`` of the last evaluation
+    (the density must be known before the pressure), so ``rho_sum`` must be another array.
+    """
     n, dim = x.shape
     two_d = dim > 1
+    group, factors, damage, objects, cut_damaged, criterion = links
+    grouped = group.shape[0] == n
+    dmg = cut_damaged and damage.shape[0] == n
     for i in prange(n):
+        gi = group[i] if grouped else -1
         xi = x[i, 0]
         yi = x[i, 1] if two_d else 0.0
         hi = h[i]
@@ -157,7 +201,20 @@ def kernel_sum(x, m, h, kernel, lo, size, ncx, ncy, start, order, rho, nn):
                     hij = 0.5 * (hi + h[j])
                     rs = SUPPORT * hij
                     if r2 < rs * rs:
-                        acc += m[j] * kernel_w(kernel, np.sqrt(r2), hij, dim)
+                        r = np.sqrt(r2)
+                        mj = m[j]
+                        if (grouped or dmg) and r > 0.0:
+                            gj = group[j] if grouped else -1
+                            cross = gi >= 0 and gj >= 0 and gi != gj
+                            failed = dmg and (damage[i] >= 1.0 or damage[j] >= 1.0)
+                            if cross or failed:
+                                vdotx = (v[i, 0] - v[j, 0]) * dx
+                                if two_d:
+                                    vdotx += (v[i, 1] - v[j, 1]) * dy
+                                tense = in_tension(criterion, i, j, dx / r, dy / r, vdotx, sig,
+                                                   rho, p, strength, two_d)
+                                mj *= pair_weight(tense, gi, gj, factors, objects, failed)
+                        acc += mj * kernel_w(kernel, r, hij, dim)
                         count += 1
-        rho[i] = acc
+        rho_sum[i] = acc
         nn[i] = count

@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit, prange
 
 from . import eos, forces, neighbours, strength
+from .coupling import NSTATS
 from .kernels import CUBIC_SPLINE, SUPPORT
 from .materials import SHEAR
 
@@ -36,6 +37,9 @@ class Numerics:
     growth: float = 1.1
     max_velocity: float = np.inf
     min_dt: float = 0.0
+    objects: bool = False  # group disconnects (the factor table applies)
+    cut_damaged: bool = False  # damage disconnects (pairs in tension with a failed particle)
+    criterion: int = 0  # tension criterion code (coupling.TENSION_CODES)
 
 
 @dataclass
@@ -60,16 +64,25 @@ class State:
     csq: np.ndarray
     nn: np.ndarray
     mumax: np.ndarray
+    group: np.ndarray
+    damage: np.ndarray
+    stats: np.ndarray
     t: float = 0.0
     dt: float = 0.0
     step: int = 0
     eos_limited: int = 0
 
     @classmethod
-    def create(cls, x, v, rho, e, m, mat, *, h, strength, keep_grad, track_plastic):
-        """A state at rest in time with zeroed rates, sized for the physics in use."""
+    def create(cls, x, v, rho, e, m, mat, *, h, strength, keep_grad, track_plastic,
+               group=None, ngroups=0, failure=False):
+        """A state at rest in time with zeroed rates, sized for the physics in use.
+
+        ``group`` (with ``ngroups`` >= 2) turns on the per-pair group bookkeeping;
+        ``failure`` allocates the damage of the pmin failure model.
+        """
         n, dim = x.shape
         ns = n if strength else 0
+        grouped = group is not None and ngroups >= 2
         return cls(
             x=np.ascontiguousarray(x, dtype=np.float64), v=np.ascontiguousarray(v, dtype=np.float64),
             rho=np.asarray(rho, dtype=np.float64).copy(), e=np.asarray(e, dtype=np.float64).copy(),
@@ -79,6 +92,9 @@ class State:
             dv=np.zeros((n, dim)), drho=np.zeros(n), de=np.zeros(n), dS=np.zeros((ns, dim, dim)),
             grad=np.zeros((n if (strength or keep_grad) else 0, dim, dim)),
             p=np.zeros(n), csq=np.zeros(n), nn=np.zeros(n, dtype=np.int64), mumax=np.zeros(n),
+            group=np.asarray(group, dtype=np.int64).copy() if grouped else np.zeros(0, np.int64),
+            damage=np.zeros(n if failure else 0),
+            stats=np.zeros((n if grouped else 0, max(ngroups, 1), NSTATS), dtype=np.int32),
         )
 
     def to_dict(self):
@@ -165,9 +181,12 @@ def _steer_smoothing(nn, target, dim, h):
 class Simulation:
     """Advances a :class:`State` under the equations of MODEL.md sections 2-4 and 7."""
 
-    def __init__(self, state, table, numerics):
+    def __init__(self, state, table, numerics, factors=None):
+        """``factors[a, b]`` is the disconnect factor of groups a and b (``numerics.objects``)."""
         assert state.x.shape[1] == numerics.dim
         self.table = np.ascontiguousarray(table, dtype=np.float64)
+        self.factors = np.zeros((1, 1)) if factors is None else np.ascontiguousarray(
+            factors, dtype=np.float64)
         self.num = numerics
         self.status = None  # None while healthy, else the reason the run stopped
         self.broken = False  # True once the state holds non-finite values
@@ -179,6 +198,9 @@ class Simulation:
         self.state = state
         self._sig = np.zeros_like(state.S)
         self._c = np.zeros_like(state.csq)
+        self._rho_sum = np.zeros_like(state.rho)
+        self.links = (state.group, self.factors, state.damage, self.num.objects,
+                      self.num.cut_damaged, self.num.criterion)
         self._half = {k: np.empty_like(getattr(state, k)) for k in self._integrated()}
         self._no_plastic = np.zeros(0)
 
@@ -200,13 +222,17 @@ class Simulation:
     def _cells(self):
         return neighbours.build_cells(self.state.x, SUPPORT * self.state.h.max())
 
+    def _kernel_sum(self, cells=None):
+        s = self.state
+        forces.kernel_sum(s.x, s.v, s.m, s.h, s.rho, s.p, self._sig, s.strength, self.num.kernel,
+                          *(cells or self._cells()), self.links, self._rho_sum, s.nn)
+
     def initialise(self):
         """Settle h (for ``average_nn``), evaluate the rates at t = 0 and the first dt."""
         s, num = self.state, self.num
         if num.average_nn:
-            scratch = np.empty_like(s.rho)
             for _ in range(30):
-                forces.kernel_sum(s.x, s.m, s.h, num.kernel, *self._cells(), scratch, s.nn)
+                self._kernel_sum()
                 _steer_smoothing(s.nn, float(num.average_nn), num.dim, s.h)
         self.evaluate()
         self._check(first=True)
@@ -219,16 +245,17 @@ class Simulation:
             _smoothing_from_density(s.m, s.rho, num.h_inp, num.dim, s.h)
         cells = self._cells()
         if num.sum_density:
-            forces.kernel_sum(s.x, s.m, s.h, num.kernel, *cells, s.rho, s.nn)
-        s.eos_limited += eos.evaluate_eos(s.rho, s.e, s.mat, self.table, s.p, s.csq)
+            self._kernel_sum(cells)
+            s.rho[:] = self._rho_sum
+        s.eos_limited += eos.evaluate_eos(s.rho, s.e, s.mat, self.table, s.p, s.csq, s.damage)
         if s.strength:
-            strength.stress_over_rho2(s.S, s.p, s.rho, self._sig)
+            strength.stress_over_rho2(s.S, s.p, s.rho, s.damage, self._sig)
         np.sqrt(s.csq, out=self._c)
         forces.pair_rates(s.x, s.v, s.m, s.rho, s.h, s.p, self._c, self._sig, s.strength,
                           not num.sum_density, num.kernel, num.alpha, num.beta, num.eps,
-                          *cells, s.dv, s.drho, s.de, s.grad, s.nn, s.mumax)
+                          *cells, self.links, s.dv, s.drho, s.de, s.grad, s.nn, s.mumax, s.stats)
         if s.strength:
-            strength.stress_rate(s.S, s.grad, s.mat, self.table, s.dS)
+            strength.stress_rate(s.S, s.grad, s.mat, self.table, s.damage, s.dS)
         if num.average_nn:
             _steer_smoothing(s.nn, float(num.average_nn), num.dim, s.h)
 
@@ -264,12 +291,12 @@ class Simulation:
         for name in self._integrated():
             _update(self._half[name], half, getattr(s, self._rate_of[name]), getattr(s, name))
         if s.strength:
-            strength.radial_return(s.S, s.mat, self.table, self._no_plastic)
+            strength.radial_return(s.S, s.mat, self.table, s.damage, self._no_plastic)
         self.evaluate()
         for name in self._integrated():
             _update(self._half[name], half, getattr(s, self._rate_of[name]), getattr(s, name))
         if s.strength:
-            strength.radial_return(s.S, s.mat, self.table, s.eps_p)
+            strength.radial_return(s.S, s.mat, self.table, s.damage, s.eps_p)
         s.t = t_end if dt >= t_end - s.t else s.t + dt
         s.dt = dt
         s.step += 1

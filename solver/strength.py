@@ -25,14 +25,19 @@ def j2_of(s, dim):
 
 
 @njit(cache=True, parallel=True)
-def stress_rate(S, grad, mat, table, dS):
+def stress_rate(S, grad, mat, table, damage, dS):
     """Jaumann rate ``dS/dt = 2G (edot - tr(edot)/3 I) + Omega S - S Omega``.
 
     ``edot`` and ``Omega`` are the symmetric and antisymmetric parts of the velocity
-    gradient ``grad``. The trace is the full 3D trace (``edot_zz = 0``).
+    gradient ``grad``. The trace is the full 3D trace (``edot_zz = 0``). A failed particle
+    (``damage`` >= 1, when it has a row per particle) carries no deviator: ``dS = 0``.
     """
     n, dim = S.shape[0], S.shape[1]
+    failure = damage.shape[0] == n
     for i in prange(n):
+        if failure and damage[i] >= 1.0:
+            dS[i, :, :] = 0.0
+            continue
         g2 = 2.0 * table[mat[i], SHEAR]
         if dim == 1:
             dS[i, 0, 0] = g2 * (2.0 / 3.0) * grad[i, 0, 0]
@@ -56,15 +61,19 @@ def stress_rate(S, grad, mat, table, dS):
 
 
 @njit(cache=True, parallel=True)
-def radial_return(S, mat, table, eps_p):
+def radial_return(S, mat, table, damage, eps_p):
     """Von Mises radial return: scale ``S`` by ``Y / sqrt(3 J2)`` where that is < 1.
 
     When ``eps_p`` has a row per particle, it accumulates the equivalent plastic strain
-    increment ``(sqrt(3 J2) - Y) / (3 G)``.
+    increment ``(sqrt(3 J2) - Y) / (3 G)``. A failed particle's deviator is set to zero.
     """
     n, dim = S.shape[0], S.shape[1]
     track = eps_p.shape[0] == n
+    failure = damage.shape[0] == n
     for i in prange(n):
+        if failure and damage[i] >= 1.0:
+            S[i, :, :] = 0.0
+            continue
         y = table[mat[i], YIELD]
         seq = np.sqrt(3.0 * j2_of(S[i], dim))
         if seq > y:
@@ -77,12 +86,18 @@ def radial_return(S, mat, table, eps_p):
 
 
 @njit(cache=True, parallel=True)
-def stress_over_rho2(S, p, rho, sig):
-    """``sig = (-P I + S) / rho^2``, the per-particle factor of the momentum sum."""
+def stress_over_rho2(S, p, rho, damage, sig):
+    """``sig = (-P I + S) / rho^2``, the per-particle factor of the momentum sum.
+
+    A failed particle (``damage`` >= 1) counts with ``S = 0`` from the evaluation that
+    failed it.
+    """
     n, dim = S.shape[0], S.shape[1]
+    failure = damage.shape[0] == n
     for i in prange(n):
         r2 = rho[i] * rho[i]
+        keep = 0.0 if failure and damage[i] >= 1.0 else 1.0
         for a in range(dim):
             for b in range(dim):
-                sig[i, a, b] = S[i, a, b] / r2
+                sig[i, a, b] = keep * S[i, a, b] / r2
             sig[i, a, a] -= p[i] / r2

@@ -1,10 +1,11 @@
-"""The ``sphstudy`` command line: validate, run and schema.
+"""The ``sphstudy`` command line: validate, run, schema, import-sphinx and plot.
 
 Exit codes: 0 success; 1 a spec that cannot be used (file, field path and reason are
 printed); 2 usage errors (typer's own); 3 a run that ended unstable (its result file is
 still written, with the status and reason); 130 interrupted (a restart dump is kept).
 """
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -19,6 +20,10 @@ from .loading import load_spec
 from .runner import restart_path, run as run_spec
 from .scene import build_scene
 from .schema import write_schemas
+from .sphinx import import_file, render_spec_yaml
+
+#: The committed JSON Schema directory (specs written here point at it).
+SCHEMA_DIR = Path(__file__).resolve().parents[1] / "schemas"
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Parameter studies of impacts on partially coupled objects with SPH.")
@@ -114,4 +119,52 @@ def schema(directory: Path = typer.Option(Path("schemas"), "-d", "--directory",
                                           help="Where to write the JSON Schema files.")):
     """Write the JSON Schema of run specs (for editors and validation)."""
     for path in write_schemas(directory):
+        typer.echo(str(path))
+
+
+@app.command("import-sphinx")
+def import_sphinx(
+    deck: Path = typer.Argument(..., help="SPHINX input deck."),
+    output: Path = typer.Option(..., "-o", "--output", help="Run spec to write (YAML)."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing spec."),
+):
+    """Translate a SPHINX input deck into a run spec; unsupported keywords are warned about."""
+    if output.exists() and not overwrite:
+        err.print(Text.assemble(("error", "red"), f": {output} exists; pass --overwrite to replace it"))
+        raise typer.Exit(EXIT_SPEC)
+    try:
+        spec, warnings = import_file(deck)
+    except SpecError as exc:
+        _fail(exc, deck)
+    schema = Path(os.path.relpath(SCHEMA_DIR / "run_spec.schema.json", output.resolve().parent))
+    text = render_spec_yaml(spec, warnings, deck.name, schema_path=schema.as_posix())
+    tmp = output.with_name(f".{output.name}.tmp")
+    tmp.write_text(text)
+    tmp.replace(output)
+    for line in warnings:
+        err.print(Text.assemble(("warning", "yellow"), f": {deck}: {line}"), highlight=False,
+                  soft_wrap=True)
+    typer.echo(f"{output}: written ({len(warnings)} warnings)")
+
+
+@app.command()
+def plot(
+    result: Path = typer.Argument(..., help="Result file (netCDF4) of a run."),
+    color: str = typer.Option("region", "--color", help="region, group, or a dumped variable."),
+    time_: list[float] = typer.Option(None, "--time", help="Snapshot time to draw (repeatable)."),
+    history: list[str] = typer.Option(None, "--history", help="History variable (repeatable)."),
+    out_dir: Path = typer.Option(None, "-o", "--output-dir", help="Where to write the PNGs."),
+):
+    """Draw a run's snapshots (coloured by region, group or a variable) and its history."""
+    from .plotting import plot_result  # matplotlib only when plotting
+
+    if not result.exists():
+        err.print(Text.assemble(("error", "red"), f": {result}: file not found"))
+        raise typer.Exit(EXIT_SPEC)
+    try:
+        paths = plot_result(result, out_dir=out_dir, color=color, times=time_, history=history)
+    except ValueError as exc:
+        err.print(Text.assemble(("error", "red"), f": {result}: {exc}"))
+        raise typer.Exit(EXIT_SPEC)
+    for path in paths:
         typer.echo(str(path))

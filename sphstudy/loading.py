@@ -124,19 +124,25 @@ def _duplicate_keys(loader: SpecLoader, root: yaml.Node) -> Iterator[tuple[str, 
             stack.extend(reversed(children))
 
 
-def load_spec(path: str | Path) -> RunSpec:
-    """Read a YAML run spec from `path` and validate it."""
+def read_text(path: str | Path, what: str = "spec") -> str:
+    """The UTF-8 text of `path`, or a `SpecError` naming the file and why it cannot be read."""
     source = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        return Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
         raise SpecError([("", "file not found")], source) from None
     except IsADirectoryError:
-        raise SpecError([("", "is a directory, not a spec file")], source) from None
+        raise SpecError([("", f"is a directory, not a {what} file")], source) from None
     except UnicodeDecodeError as exc:
         raise SpecError([("", f"not UTF-8 text ({exc.reason} at byte {exc.start})")], source) from None
     except OSError as exc:
         raise SpecError([("", f"cannot read the file: {exc.strerror or exc}")], source) from None
+
+
+def load_spec(path: str | Path) -> RunSpec:
+    """Read a YAML run spec from `path` and validate it."""
+    source = str(path)
+    text = read_text(path)
     return parse_spec(load_yaml(text, source), source)
 
 

@@ -9,9 +9,10 @@ import numpy as np
 import xarray as xr
 
 from solver import derived, diagnostics
+from solver.coupling import CROSS, CUT
 
 from .units import unit
-from .variables import HISTORY, PARTICLE
+from .variables import HISTORY, INTERFACE, PAIR_COUNTS, PARTICLE
 
 AXES = ("x", "y", "z")
 
@@ -71,9 +72,10 @@ def _attrs(table, name, system):
 class History:
     """Totals and per-region sums (MODEL.md section 9), plus wall time and EOS-limit count."""
 
-    def __init__(self, interval, nregion):
+    def __init__(self, interval, nregion, interfaces=None):
         self.cadence = Cadence(interval)
         self.nregion = nregion
+        self.interfaces = interfaces
         self.rows = Columns()
 
     def sample(self, sim, wall, force):
@@ -83,6 +85,8 @@ class History:
         row = diagnostics.history_row(s, self.nregion)
         row["wall_time"] = wall
         row["eos_limited"] = s.eos_limited
+        if self.interfaces is not None:
+            row.update(self.interfaces.measure(s))
         self.rows.append(row)
         self.cadence.taken(s.t)
 
@@ -103,7 +107,70 @@ class History:
             "region": ("region", np.array(scene.region_names)),
             "axis": ("axis", np.array(AXES[:dim])),
         }
+        if self.interfaces is not None:
+            for name in INTERFACE:
+                values = self.rows[name]
+                d = ("time", "group", "axis") if name.startswith("group_") else (
+                    ("time", "group_pair", "count")[: values.ndim])
+                data[name] = xr.Variable(d, values, _attrs(INTERFACE, name, system))
+            coords["group"] = ("group", np.array(scene.group_names))
+            coords["group_pair"] = ("group_pair", np.array(self.interfaces.names))
+            coords["count"] = ("count", np.array(PAIR_COUNTS))
         return xr.Dataset(data, coords=coords)
+
+
+class Interfaces:
+    """Numbers that make coupled, partial and disconnected runs comparable, per group pair.
+
+    The facing particles of groups a and b are those with a neighbour in the other group
+    at t = 0. Their gap is the mean, over both sides, of the distance from a facing
+    particle to the nearest facing particle across, minus its value at t = 0; the
+    centre-of-mass separation is the change of the distance between the groups' centres
+    of mass. Pair counts come from the last force evaluation; the coupled fraction is the
+    cross-group neighbour pairs not cut (w != 0), relative to the pairs at t = 0.
+    """
+
+    def __init__(self, state, ngroups, names):
+        self.ngroups = ngroups
+        self.pairs = [(a, b) for a in range(ngroups) for b in range(a + 1, ngroups)]
+        self.names = [f"{names[a]}-{names[b]}" for a, b in self.pairs]
+        cross = state.stats[:, :, CROSS] > 0
+        self.facing = [(np.nonzero((state.group == a) & cross[:, b])[0],
+                        np.nonzero((state.group == b) & cross[:, a])[0]) for a, b in self.pairs]
+        self.gap0, self.dist0, self.pairs0 = 0.0, 0.0, None
+        first = self.measure(state)
+        self.gap0, self.dist0 = first["interface_gap"], first["com_distance"]
+        self.pairs0 = np.maximum(first["interface_pairs"][:, CROSS], 1)
+
+    def _gap(self, x, fa, fb):
+        if len(fa) == 0 or len(fb) == 0:
+            return np.nan
+        na, nb = len(fa), len(fb)
+        return (na * diagnostics.mean_nearest_distance(x, fa, fb)
+                + nb * diagnostics.mean_nearest_distance(x, fb, fa)) / (na + nb)
+
+    def _mean(self, s, values):
+        sums = np.array([(s.m[s.group == g, None] * values[s.group == g]).sum(axis=0)
+                         for g in range(self.ngroups)])
+        mass = np.array([s.m[s.group == g].sum() for g in range(self.ngroups)])
+        return sums / mass[:, None]
+
+    def measure(self, s):
+        com = self._mean(s, s.x)
+        dist = np.array([np.linalg.norm(com[a] - com[b]) for a, b in self.pairs])
+        counts = np.array([diagnostics.group_pair_counts(s.stats, s.group, a, b)
+                           for a, b in self.pairs])
+        gap = np.array([self._gap(s.x, fa, fb) for fa, fb in self.facing])
+        pairs0 = counts[:, CROSS] if self.pairs0 is None else self.pairs0
+        return {
+            "group_center_of_mass": com,
+            "group_velocity": self._mean(s, s.v),
+            "interface_gap": gap - self.gap0,
+            "com_distance": dist,
+            "com_separation": dist - self.dist0,
+            "interface_pairs": counts,
+            "interface_coupled_fraction": (counts[:, CROSS] - counts[:, CUT]) / pairs0,
+        }
 
 
 class Probe:
@@ -206,7 +273,10 @@ class Recorders:
 
     def __init__(self, spec, scene):
         out = spec.output
-        self.history = History(out.history.interval, len(scene.region_names))
+        ngroups = len(scene.group_names)
+        interfaces = (Interfaces(scene.state, ngroups, scene.group_names)
+                      if scene.state.stats.shape[0] else None)
+        self.history = History(out.history.interval, len(scene.region_names), interfaces)
         self.probes = [Probe(p, scene, out.history.interval) for p in out.probes]
         self.snapshots = Snapshots(out.snapshots.interval, out.snapshots.variables)
 

@@ -118,7 +118,7 @@ def run(spec, output=None, *, resume=False, overwrite=False, progress=None, comm
     if output is not None and Path(output).exists() and not overwrite:
         raise FileExistsError(f"{output} exists; pass overwrite=True (--overwrite) to replace it")
     scene = build_scene(spec)
-    sim = Simulation(scene.state, scene.table, scene.numerics)
+    sim = Simulation(scene.state, scene.table, scene.numerics, scene.factors)
     ctl = spec.control
     restart = _Restart(output, spec.output.restart.interval, spec.to_json())
     wall0 = 0.0
@@ -129,8 +129,8 @@ def run(spec, output=None, *, resume=False, overwrite=False, progress=None, comm
         recorders = payload["recorders"]
         wall0 = payload["wall"]
     else:
-        recorders = Recorders(spec, scene)
         sim.initialise()
+        recorders = Recorders(spec, scene)  # after the first evaluation: it finds the interfaces
         if ctl.min_dt is None:
             sim.num.min_dt = MIN_DT_FRACTION * sim.state.dt
         recorders.sample(sim, 0.0, force=True)

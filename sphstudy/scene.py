@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from solver import geometry
+from solver.coupling import TENSION_CODES
 from solver.kernels import KERNEL_CODES
 from solver.materials import material_row
 from solver.simulation import Numerics, State
@@ -32,6 +33,7 @@ class Scene:
     group_names: list
     region_group: np.ndarray  # group index of each region, -1 for none
     spacing: float
+    factors: np.ndarray  # disconnect factor F[a, b] of each group pair
 
 
 def _placed(region):
@@ -97,18 +99,26 @@ def build_scene(spec: RunSpec) -> Scene:
     velocity = np.array([geometry.rotate_velocity(r.velocity, p.transforms, dim)
                          for r, p in zip(regions, placed)])[owner]
     energy = np.array([r.energy for r in regions])[owner]
-    wanted = requested_variables(spec)
-    state = State.create(
-        points, velocity, density, energy, density * spacing**dim, owner,
-        h=np.full(len(points), spec.smoothing.h_inp * spacing),
-        strength=spec.has_strength(), keep_grad="epsdot_equiv" in wanted,
-        track_plastic="eps_equiv" in wanted)
-
     group_names = list(spec.groups)
     region_group = np.full(len(names), -1)
     for g, members in enumerate(spec.groups.values()):
         for member in members:
             region_group[names.index(member)] = g
+    coupling = spec.coupling
+    pair_factors = coupling.group_factors(group_names)
+    factors = np.zeros((max(len(group_names), 1),) * 2)
+    for a, ga in enumerate(group_names):
+        for b, gb in enumerate(group_names):
+            if a != b and pair_factors:
+                factors[a, b] = pair_factors[frozenset((ga, gb))]
+
+    wanted = requested_variables(spec)
+    state = State.create(
+        points, velocity, density, energy, density * spacing**dim, owner,
+        h=np.full(len(points), spec.smoothing.h_inp * spacing),
+        strength=spec.has_strength(), keep_grad="epsdot_equiv" in wanted,
+        track_plastic="eps_equiv" in wanted, group=region_group[owner],
+        ngroups=len(group_names), failure=coupling.failure == "pmin")
 
     ctl, visc, sm = spec.control, spec.viscosity, spec.smoothing
     signal = np.sqrt(table[:, 1] ** 2 + 4.0 * table[:, 6] / (3.0 * table[:, 0]))
@@ -119,5 +129,7 @@ def build_scene(spec: RunSpec) -> Scene:
         h_inp=sm.h_inp, h_vary=sm.h_vary, average_nn=sm.average_nn or 0,
         sum_density=spec.density_method == "sum_mW",
         max_velocity=ctl.max_velocity if ctl.max_velocity is not None else vmax,
-        min_dt=ctl.min_dt if ctl.min_dt is not None else 0.0)
-    return Scene(state, table, numerics, names, group_names, region_group, spacing)
+        min_dt=ctl.min_dt if ctl.min_dt is not None else 0.0,
+        objects=bool(pair_factors), cut_damaged=coupling.disconnect_damage,
+        criterion=TENSION_CODES[coupling.tension])
+    return Scene(state, table, numerics, names, group_names, region_group, spacing, factors)

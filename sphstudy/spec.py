@@ -328,8 +328,23 @@ class DisconnectFactor(_Model):
 
 
 class Coupling(_Model):
-    """How groups of regions interact across their interfaces (MODEL.md sections 5-6)."""
+    """How groups of regions interact across their interfaces (MODEL.md sections 5-6).
 
+    Either name a `mode` (what a study sweeps) or give the SPHINX settings
+    (`disconnect_objects`, `factors`) directly; not both.
+    """
+
+    mode: Literal["welded", "disconnected", "partial"] | None = Field(
+        default=None,
+        description="Shorthand for the group coupling: `welded` (no disconnects), "
+        "`disconnected` (every group pair at factor 1), `partial` (every group pair at "
+        "`factor`). Absent: use `disconnect_objects` and `factors` as in SPHINX.",
+    )
+    factor: Real | None = Field(
+        default=None,
+        description="The disconnect factor of mode `partial`, for every group pair: 0 fully "
+        "coupled, 1 fully disconnected; values outside [0, 1] are allowed.",
+    )
     disconnect_objects: bool = Field(
         default=False,
         description="Weaken pairs in tension between particles of different groups.",
@@ -352,6 +367,16 @@ class Coupling(_Model):
         description="Failure model: `none` (pressure cutoff only) or `pmin` (a particle "
         "reaching pmin is failed from then on).",
     )
+
+    def group_factors(self, groups: list[str]) -> dict[frozenset[str], float]:
+        """The disconnect factor of every pair of distinct groups; empty when welded."""
+        if self.mode == "welded" or (self.mode is None and not self.disconnect_objects):
+            return {}
+        default = self.factor if self.mode == "partial" else 1.0
+        out = {frozenset((a, b)): default for a in groups for b in groups if a < b}
+        for item in self.factors:
+            out[frozenset(item.groups)] = item.factor
+        return out
 
 
 class Particles(_Model):
@@ -675,8 +700,27 @@ def _check_output_variables(spec: RunSpec) -> Iterator[Problem]:
 
 def _check_coupling(spec: RunSpec) -> Iterator[Problem]:
     coupling = spec.coupling
+    given = coupling.model_fields_set
+    if coupling.mode is not None:
+        for name in ("disconnect_objects", "factors"):
+            if name in given:
+                yield ("coupling", name), (
+                    f"mode {coupling.mode!r} already sets the group coupling; give either "
+                    "a mode or disconnect_objects/factors")
+        if coupling.mode == "partial" and coupling.factor is None:
+            yield ("coupling", "factor"), "mode 'partial' needs a factor"
+    if coupling.factor is not None and coupling.mode != "partial":
+        yield ("coupling", "factor"), "a factor applies to mode 'partial' only"
     if coupling.factors and not coupling.disconnect_objects:
         yield ("coupling", "factors"), "factors given but disconnect_objects is false"
+    disconnects = coupling.mode in ("disconnected", "partial") or coupling.disconnect_objects
+    if disconnects and len(spec.groups) < 2:
+        yield ("coupling",), (
+            "group disconnects need at least two groups (regions in no group are never "
+            f"disconnected); groups defined: {len(spec.groups)}")
+    if coupling.disconnect_damage and coupling.failure == "none":
+        yield ("coupling", "disconnect_damage"), (
+            "damage disconnects need a failure model (coupling.failure is 'none')")
     pairs: dict[frozenset[str], int] = {}
     for index, item in enumerate(coupling.factors):
         at = ("coupling", "factors", index)
@@ -693,23 +737,10 @@ def _check_coupling(spec: RunSpec) -> Iterator[Problem]:
             pairs[pair] = index
 
 
-def _refuse_unimplemented_disconnects(spec: RunSpec) -> Iterator[Problem]:
-    """Until the disconnect model lands in the solver: delete this check, and its entry below."""
-    reason = "not supported yet: disconnects and failure come with the disconnect model"
-    coupling = spec.coupling
-    if coupling.disconnect_objects:
-        yield ("coupling", "disconnect_objects"), reason
-    if coupling.disconnect_damage:
-        yield ("coupling", "disconnect_damage"), reason
-    if coupling.failure != "none":
-        yield ("coupling", "failure"), reason
-
-
 _SPEC_CHECKS: tuple[Callable[[RunSpec], Iterator[Problem]], ...] = (
     _check_material_names,
     _check_groups,
     _check_dimension,
     _check_output_variables,
     _check_coupling,
-    _refuse_unimplemented_disconnects,
 )

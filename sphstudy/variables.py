@@ -41,3 +41,16 @@ HISTORY = {
     "region_kinetic_energy": ("energy", "kinetic energy of the region"),
     "eos_limited": ("1", "cumulative count of EOS evaluations held below the Hugoniot singularity"),
 }
+
+#: Per group pair (and per group) interface diagnostics, recorded when a scene has groups.
+INTERFACE = {
+    "group_center_of_mass": ("length", "centre of mass of the group"),
+    "group_velocity": ("velocity", "centre-of-mass velocity of the group"),
+    "interface_gap": ("length", "mean gap between the facing particles, change since t = 0"),
+    "com_distance": ("length", "distance between the groups' centres of mass"),
+    "com_separation": ("length", "change of the centre-of-mass distance since t = 0"),
+    "interface_pairs": ("1", "neighbour pairs across the groups, by kind (see count)"),
+    "interface_coupled_fraction": ("1", "cross-group neighbour pairs not cut, relative to t = 0"),
+}
+#: Labels of the ``count`` dimension of ``interface_pairs``.
+PAIR_COUNTS = ("neighbours", "in_tension", "cut", "partial")

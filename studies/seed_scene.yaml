@@ -41,6 +41,6 @@ smoothing: {h_inp: 1.5, h_vary: true, average_nn: 40}
 control: {max_time: 2.0e-4}
 output:
   history: {interval: 0}
-  probes: [{name: interface, kind: lagrangian, position: [0, 0, 0], variables: [yield, shear_modulus, sigma_th, sqrt_J2]}]
+  probes: [{name: lagrangian_1, kind: lagrangian, position: [0, 0, 0], variables: [yield, shear_modulus, sigma_th, sqrt_J2]}]
   snapshots: {interval: 2.0e-5, variables: [csq, nn_per_point, J1, sqrt_J2, maxps, eps_equiv, epsdot_equiv, yield, shear_modulus, stressd]}
   restart: {interval: 5.0e-7}

@@ -16,6 +16,8 @@ import pytest
 from solver.eos import CSQ_FLOOR, ETA_LIMIT, evaluate_eos, linear_us_up
 from solver.materials import material_row
 
+NO_DAMAGE = np.zeros(0)  # no failure model: damage has no rows
+
 # name: (rho0, c0, s, gamma0); CGS
 MATERIALS = {
     "al": (2.703, 5.24e5, 1.40, 1.97),
@@ -218,7 +220,7 @@ def test_evaluate_eos_arrays_and_limited_count():
     e = rng.uniform(0.0, 1e10, n)
     p = np.full(n, np.nan)
     csq = np.full(n, np.nan)
-    nlim = evaluate_eos(rho, e, mat, table, p, csq)
+    nlim = evaluate_eos(rho, e, mat, table, p, csq, NO_DAMAGE)
     expected = []
     for i in range(n):
         pi, ci, li = linear_us_up(rho[i], e[i], table[mat[i]])
@@ -230,4 +232,4 @@ def test_evaluate_eos_arrays_and_limited_count():
     assert nlim == int(over.sum())  # both guards (3.41 and 2.06 rho0) lie below 3.5 rho0
     assert np.all(np.isfinite(p)) and np.all(csq > 0.0)
     # an empty call is fine
-    assert evaluate_eos(rho[:0], e[:0], mat[:0], table, p[:0], csq[:0]) == 0
+    assert evaluate_eos(rho[:0], e[:0], mat[:0], table, p[:0], csq[:0], NO_DAMAGE) == 0

@@ -36,7 +36,11 @@ def cell_counts(x, h):
     x = np.ascontiguousarray(x, dtype=np.float64)
     cells = build_cells(x, SUPPORT * h.max())
     nn = np.full(len(x), -1, dtype=np.int64)
-    kernel_sum(x, np.ones(len(x)), h, CUBIC_SPLINE, *cells, np.empty(len(x)), nn)
+    n = len(x)
+    links = (np.zeros(0, np.int64), np.zeros((1, 1)), np.zeros(0), False, False, 0)
+    kernel_sum(x, np.zeros_like(x), np.ones(n), h, np.ones(n), np.zeros(n),
+               np.zeros((0, x.shape[1], x.shape[1])), False, CUBIC_SPLINE, *cells, links,
+               np.empty(n), nn)
     return nn, cells
 
 

@@ -265,11 +265,20 @@ MALFORMED = [
      "coupling.factors.0.groups", "at most 2 items"),
     ("infinite factor", lambda d: put(d, "coupling.factors", [{"groups": ["cone", "cylinder"], "factor": math.inf}]),
      "coupling.factors.0.factor", "finite number"),
-    ("disconnect_objects", lambda d: put(d, "coupling.disconnect_objects", True),
-     "coupling.disconnect_objects", "not supported yet: disconnects and failure come with the disconnect model"),
-    ("disconnect_damage", lambda d: put(d, "coupling.disconnect_damage", True),
-     "coupling.disconnect_damage", "not supported yet"),
-    ("failure model", lambda d: put(d, "coupling.failure", "pmin"), "coupling.failure", "not supported yet"),
+    ("mode and disconnect_objects together",
+     lambda d: put(put(d, "coupling.mode", "disconnected"), "coupling.disconnect_objects", True),
+     "coupling.disconnect_objects", "already sets the group coupling"),
+    ("partial without factor", lambda d: put(d, "coupling.mode", "partial"),
+     "coupling.factor", "mode 'partial' needs a factor"),
+    ("factor without partial", lambda d: put(put(d, "coupling.mode", "welded"), "coupling.factor", 0.5),
+     "coupling.factor", "applies to mode 'partial' only"),
+    ("disconnects with one group", lambda d: put(put(d, "groups", {"cone": ["cone"]}),
+                                                 "coupling.mode", "disconnected"),
+     "coupling", "need at least two groups"),
+    ("damage disconnects without failure", lambda d: put(d, "coupling.disconnect_damage", True),
+     "coupling.disconnect_damage", "need a failure model"),
+    ("unknown mode", lambda d: put(d, "coupling.mode", "glued"),
+     "coupling.mode", "'welded', 'disconnected' or 'partial'"),
     ("bad tension criterion", lambda d: put(d, "coupling.tension", "shear"),
      "coupling.tension", "'normal_stress', 'pressure' or 'separation'"),
 ]
@@ -326,7 +335,7 @@ def test_whole_spec_problems_are_reported_together():
     problems = problems_of(data)
     assert set(problems) == {
         "regions.cone.eos", "groups.cone.0", "regions.projectile.velocity.2",
-        "coupling.factors.1.groups", "coupling.factors.2.groups.1", "coupling.disconnect_objects",
+        "coupling.factors.1.groups", "coupling.factors.2.groups.1",
     }
     assert "already have a factor" in problems["coupling.factors.1.groups"]
     assert "unknown group 'nose' (known: 'cylinder', 'cone')" in problems["coupling.factors.2.groups.1"]

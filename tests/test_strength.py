@@ -18,6 +18,8 @@ from solver.kernels import CUBIC_SPLINE, SUPPORT, cubic_dw
 from solver.materials import material_row
 from solver.simulation import Numerics, Simulation, State
 
+NO_DAMAGE = np.zeros(0)  # no failure model: damage has no rows
+
 RHO0, C0, S_HUG, GAMMA0 = 2.703, 5.24e5, 1.40, 1.97  # aluminium, CGS
 G_AL, Y_AL = 2.65e11, 2.75e9
 G_FE, Y_FE = 8.0e11, 6.0e9
@@ -67,7 +69,7 @@ def test_radial_return_2d():
     before = S.copy()
     seq = np.sqrt(3.0 * j2(before))
     eps = np.full(n, 0.25)
-    strength.radial_return(S, mat, table, eps)
+    strength.radial_return(S, mat, table, NO_DAMAGE, eps)
     above = seq > y
     assert above.sum() == n // 2
     np.testing.assert_allclose(np.sqrt(3.0 * j2(S[above])), y[above], rtol=1e-12, atol=0)
@@ -87,7 +89,7 @@ def test_radial_return_1d():
     S = sxx.reshape(-1, 1, 1).copy()
     mat = np.zeros(len(sxx), dtype=np.int64)
     eps = np.zeros(len(sxx))
-    strength.radial_return(S, mat, table, eps)
+    strength.radial_return(S, mat, table, NO_DAMAGE, eps)
     seq = 1.5 * np.abs(sxx)  # sqrt(3 J2) with J2 = 3/4 Sxx^2
     over = seq > Y_AL
     np.testing.assert_allclose(np.abs(S[over, 0, 0]), 2.0 * Y_AL / 3.0, rtol=1e-12)
@@ -101,7 +103,7 @@ def test_radial_return_without_plastic_strain_array():
     table = table_of((G_AL, Y_AL))
     S = np.array([[[2.0 * Y_AL, 0.5 * Y_AL], [0.5 * Y_AL, -Y_AL]]])
     no_eps = np.zeros(0)
-    strength.radial_return(S, np.zeros(1, dtype=np.int64), table, no_eps)
+    strength.radial_return(S, np.zeros(1, dtype=np.int64), table, NO_DAMAGE, no_eps)
     assert no_eps.shape == (0,)
     assert math.sqrt(3.0 * j2(S)[0]) == pytest.approx(Y_AL, rel=1e-12)
 
@@ -124,7 +126,7 @@ def jaumann_reference(S, grad, g):
 
 def _rate(S, grad, mat, table):
     dS = np.full_like(S, np.nan)
-    strength.stress_rate(S, grad, mat, table, dS)
+    strength.stress_rate(S, grad, mat, table, NO_DAMAGE, dS)
     return dS
 
 
@@ -210,8 +212,10 @@ def _lattice_moment(h_over_dx):
 def _sph_gradient(x, v, m, rho, h, grad, work):
     p, csq, sig, dv, drho, de, nn, mumax = work
     cells = neighbours.build_cells(x, SUPPORT * h.max())
-    forces.pair_rates(x, v, m, rho, h, p, csq, sig, True, True, CUBIC_SPLINE, 1.0, 2.0, 0.01,
-                      *cells, dv, drho, de, grad, nn, mumax)
+    links = (np.zeros(0, np.int64), np.zeros((1, 1)), NO_DAMAGE, False, False, 0)
+    stats = np.zeros((0, 1, 4), dtype=np.int32)
+    forces.pair_rates(x, v, m, rho, h, p, np.sqrt(csq), sig, True, True, CUBIC_SPLINE, 1.0, 2.0,
+                      0.01, *cells, links, dv, drho, de, grad, nn, mumax, stats)
 
 
 def test_rigid_rotation_is_objective():
@@ -276,12 +280,12 @@ def test_rigid_rotation_is_objective():
 
     lam_history = []
     for step in range(nsteps):
-        strength.stress_rate(S, grad, mat, table, k1)
+        strength.stress_rate(S, grad, mat, table, NO_DAMAGE, k1)
         S_pred = S + dt * k1
         x, v = kinematics((step + 1) * dt)
         _sph_gradient(x, v, m, rho, h, grad, work)
         lam_history.append((grad[interior, 1, 0] - grad[interior, 0, 1]).mean() / (2.0 * omega))
-        strength.stress_rate(S_pred, grad, mat, table, k2)
+        strength.stress_rate(S_pred, grad, mat, table, NO_DAMAGE, k2)
         S = S + 0.5 * dt * (k1 + k2)
 
     # lambda is a property of the (rotating) complete lattice: constant in time

@@ -1,0 +1,190 @@
+"""Groups and disconnects (MODEL.md section 5): the pair weight, its effect on the force
+across an interface, conservation for every factor, and f = 0 reproducing a welded run."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sphstudy
+from solver.coupling import NORMAL_STRESS, PRESSURE, SEPARATION, in_tension, pair_weight
+from solver.simulation import Simulation
+from sphstudy.scene import build_scene
+from sphstudy.testing import tiny_spec
+
+STUDIES = Path(__file__).resolve().parents[1] / "studies"
+FACTORS = [-1.0, 0.0, 0.5, 1.0, 2.0]
+
+
+def _coupling(f):
+    return {"mode": "welded"} if f is None else {"mode": "partial", "factor": f}
+
+
+def _frozen_force(f, density_ratio):
+    """Total force on the flyer block for one frozen state (uniform density, at rest)."""
+    spec = sphstudy.parse_spec(tiny_spec(coupling=_coupling(f),
+                                         regions={"flyer": {"velocity": [0.0, 0.0]}}))
+    scene = build_scene(spec)
+    s = scene.state
+    s.rho[:] = density_ratio * s.rho
+    sim = Simulation(s, scene.table, scene.numerics, scene.factors)
+    sim.evaluate()
+    flyer = s.mat == 0
+    terms = s.m[flyer, None] * s.dv[flyer]
+    return terms.sum(axis=0), np.abs(terms).sum(axis=0), s
+
+
+@pytest.mark.parametrize("f", FACTORS)
+def test_interface_force_in_tension_scales_with_one_minus_f(f):
+    welded, scale, s = _frozen_force(None, 0.995)
+    assert np.all(s.p < 0)  # the whole state is in tension
+    force, _, s = _frozen_force(f, 0.995)
+    assert abs(welded[0]) > 1e-3 * scale[0]  # a real force pulls the blocks together
+    np.testing.assert_allclose(force, (1.0 - f) * welded, rtol=0, atol=1e-12 * scale.max())
+    cross = s.stats[s.mat == 0, 1, :].sum(axis=0)
+    assert cross[0] > 0 and cross[1] == cross[0]  # every interface pair is in tension
+    assert cross[2] == (cross[0] if f == 1.0 else 0)  # cut
+    assert cross[3] == (cross[0] if f not in (0.0, 1.0) else 0)  # partially coupled
+
+
+@pytest.mark.parametrize("f", FACTORS)
+def test_interface_force_in_compression_ignores_the_factor(f):
+    welded, _, _ = _frozen_force(None, 1.005)
+    force, _, s = _frozen_force(f, 1.005)
+    assert np.all(s.p > 0)
+    np.testing.assert_array_equal(force, welded)
+    assert s.stats[:, :, 1:].sum() == 0  # nothing in tension, cut or partial
+
+
+def test_pair_weight_and_tension_are_symmetric():
+    rng = np.random.default_rng(3)
+    n = 40
+    sig = rng.normal(size=(n, 2, 2))
+    sig = 0.5 * (sig + np.swapaxes(sig, 1, 2))
+    rho = rng.uniform(1.0, 3.0, n)
+    p = rng.normal(size=n)
+    factors = rng.normal(size=(3, 3))
+    factors = factors + factors.T
+    for _ in range(300):
+        i, j = rng.choice(n, 2, replace=False)
+        nx, ny = rng.normal(size=2)
+        norm = np.hypot(nx, ny)
+        nx, ny = nx / norm, ny / norm
+        vdotx = rng.normal()
+        gi, gj = rng.integers(-1, 3, 2)
+        for criterion in (NORMAL_STRESS, PRESSURE, SEPARATION):
+            for strength in (True, False):
+                t_ij = in_tension(criterion, i, j, nx, ny, vdotx, sig, rho, p, strength, True)
+                t_ji = in_tension(criterion, j, i, -nx, -ny, vdotx, sig, rho, p, strength, True)
+                assert t_ij == t_ji
+                for failed in (False, True):
+                    assert pair_weight(t_ij, gi, gj, factors, True, failed) == pair_weight(
+                        t_ji, gj, gi, factors, True, failed)
+
+
+def _pulled_apart(f):
+    """The two blocks pulled apart at 2 x 50 m/s; history of the interface."""
+    spec = sphstudy.parse_spec(tiny_spec(
+        coupling=_coupling(f),
+        regions={"flyer": {"velocity": [-5.0e3, 0.0]}, "target": {"velocity": [5.0e3, 0.0]}},
+        control={"max_time": 4.0e-6}, output={"restart": {"interval": None}}))
+    return sphstudy.run(spec)["history"].ds
+
+
+def test_pulled_apart_welded_holds_disconnected_separates_partial_between():
+    runs = {f: _pulled_apart(f) for f in (None, 0.5, 1.0)}
+    sep = {f: float(h.com_separation.values[-1, 0]) for f, h in runs.items()}
+    gap = {f: float(h.interface_gap.values[-1, 0]) for f, h in runs.items()}
+    spacing = 0.05
+    assert abs(gap[None]) < 0.1 * spacing  # welded: the interface holds (the bodies stretch)
+    assert gap[None] < gap[0.5] < gap[1.0]
+    # disconnected: flies apart at the full 100 m/s, no tension carried across
+    assert sep[1.0] == pytest.approx(1.0e4 * 4.0e-6, rel=0.05)
+    assert sep[None] < sep[0.5] < sep[1.0]
+    mom = {f: h.region_momentum.values[:, 0, 0] for f, h in runs.items()}
+    change = {f: np.abs(m - m[0]).max() for f, m in mom.items()}
+    assert change[1.0] < 1e-3 * change[None]
+    coupled = {f: float(h.interface_coupled_fraction.values[-1, 0]) for f, h in runs.items()}
+    assert coupled[1.0] < 0.2 < coupled[0.5] < coupled[None]
+
+
+def _seed(name, **update):
+    spec = sphstudy.load_spec(STUDIES / name)
+    out = spec.output.model_copy(update={"restart": spec.output.restart.model_copy(
+        update={"interval": None})})
+    return spec.model_copy(update={"output": out, **update})
+
+
+def _with(spec, control=None, coupling=None):
+    update = {}
+    if control:
+        update["control"] = spec.control.model_copy(update=control)
+    if coupling is not None:
+        update["coupling"] = sphstudy.parse_spec(
+            {**spec.model_dump(by_alias=True), "coupling": coupling}).coupling
+    return spec.model_copy(update=update)
+
+
+def test_factor_zero_is_bit_identical_to_welded_on_the_seed_scene():
+    welded = _with(_seed("seed_scene.yaml"), control={"max_steps": 300})
+    zero = _with(welded, coupling={"disconnect_objects": True,
+                                   "factors": [{"groups": ["cone", "cylinder"], "factor": 0.0}]})
+    a, b = sphstudy.run(welded), sphstudy.run(zero)
+    for group in ("history", "snapshots", "probes/lagrangian_1"):
+        for name, var in a[group].ds.data_vars.items():
+            if name != "wall_time":
+                np.testing.assert_array_equal(var.values, b[group].ds[name].values, err_msg=name)
+
+
+@pytest.mark.parametrize("f", [-1.0, 0.0, 0.5, 1.0, 2.0, 5.0])
+def test_seed_scene_conserves_for_every_factor(f):
+    spec = _with(_seed("seed_partial.yaml"), control={"max_time": 2.0e-5},
+                 coupling={"mode": "partial", "factor": f})
+    tree = sphstudy.run(spec)
+    h = tree["history"].ds
+    p = h.total_momentum.values
+    assert np.abs(p - p[0]).max() <= 1e-12 * np.linalg.norm(p[0])
+    e = h.total_energy.values
+    assert np.abs(e - e[0]).max() <= 1e-3 * e[0]
+    assert tree.attrs["status"] == "completed", tree.attrs["reason"]
+
+
+def _failure_state(disconnect_damage, density_ratio, failed_flyer=False):
+    spec = sphstudy.parse_spec(tiny_spec(
+        coupling={"mode": "welded", "failure": "pmin", "disconnect_damage": disconnect_damage},
+        regions={"flyer": {"velocity": [0.0, 0.0]}},
+        output={"snapshots": {"variables": ["damage", "pressure"]}}))
+    scene = build_scene(spec)
+    s = scene.state
+    s.rho[:] = density_ratio * s.rho
+    if failed_flyer:
+        s.damage[s.mat == 0] = 1.0
+    sim = Simulation(s, scene.table, scene.numerics, scene.factors)
+    sim.evaluate()
+    return s, scene
+
+
+def test_pmin_failure_marks_damage_and_removes_tension_and_deviator():
+    s, scene = _failure_state(False, 0.98)  # eta = -0.02: P = -1.5e10 < pmin = -6e9
+    assert np.all(s.damage == 1.0)
+    assert np.all(s.p == 0.0)
+    s.S[:] = 1.0e9
+    from solver import strength
+    strength.radial_return(s.S, s.mat, scene.table, s.damage, s.eps_p)
+    assert not s.S.any()
+    s, _ = _failure_state(False, 0.995)  # P = -3.7e9 > pmin: no failure
+    assert not s.damage.any() and np.all(s.p < 0)
+
+
+def test_damage_disconnects_cut_tension_pairs_with_a_failed_particle():
+    """Failed flyer (P clipped to 0) against an intact target in tension: the pairs across
+    are in tension (normal stress > 0), so with damage disconnects they carry nothing."""
+    on, _ = _failure_state(True, 0.995, failed_flyer=True)
+    off, _ = _failure_state(False, 0.995, failed_flyer=True)
+    flyer = on.mat == 0
+    force_on = (on.m[flyer, None] * on.dv[flyer]).sum(axis=0)
+    force_off = (off.m[flyer, None] * off.dv[flyer]).sum(axis=0)
+    scale = np.abs(off.m[flyer, None] * off.dv[flyer]).sum()
+    assert abs(force_off[0]) > 1e-3 * scale  # without damage disconnects the target pulls
+    assert abs(force_on[0]) < 1e-12 * scale  # with them nothing crosses
+    assert on.stats[flyer, 1, 2].sum() == on.stats[flyer, 1, 0].sum() > 0  # all cut

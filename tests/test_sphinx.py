@@ -1,0 +1,315 @@
+"""The SPHINX deck importer: the reference deck, malformed decks, and the YAML it writes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from sphstudy.errors import SpecError
+from sphstudy.loading import load_spec, load_yaml, parse_spec
+from sphstudy.sphinx import NO_COUNTERPART, import_deck, import_file, render_spec_yaml
+
+REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "reference" / "disconnect_factor.sphinx"
+SEED_SCENE = Path(__file__).resolve().parents[1] / "studies" / "seed_scene.yaml"
+
+#: The no-counterpart keywords of the reference deck, in deck order (read off the deck;
+#: the commented-out `//debug_global` and `//debug_flow` are not among them).
+REFERENCE_WARNED = [
+    "restart_dump_format", "restart_dump_type", "plot_dump_format", "plot_dump_type",
+    "dump_reflected_particles", "history_dump_type", "step_print_delta", "graphics",
+    "particle_plot_cycle_frequency", "plot_xminmax", "plot_yminmax", "color_plot_variable",
+    "plot_reflected_particles", "heff_fsteps", "nparticle_mult",
+]  # fmt: skip
+
+#: A small valid deck; malformed decks below change one line or append one (line 15 on).
+BASE = """\
+dimension 2;
+max_time 1.e-5;
+nparticles 400;
+create_region plate {
+    density 2.7;
+    type box lower 0. 0. upper 1. 0.2;
+    eos_material al;
+    eos_model linear_us_up;
+}
+end_region;
+eos_parameters linear_us_up al {
+    c0 5.24e5; s 1.55; gamma0 2.10; solid_density 2.7;
+}
+end_eos;
+"""
+
+
+def _base(*extra: str, replace: dict[int, str] | None = None) -> str:
+    lines = BASE.splitlines()
+    for number, text in (replace or {}).items():
+        lines[number - 1] = text
+    return "\n".join([*lines, *extra]) + "\n"
+
+
+@pytest.fixture(scope="module")
+def reference() -> tuple[dict, list[str]]:
+    if not REFERENCE.exists():
+        pytest.skip(f"the shared reference deck is not there ({REFERENCE})")
+    return import_deck(REFERENCE.read_text(encoding="utf-8"), str(REFERENCE))
+
+
+# --- the reference deck ------------------------------------------------------
+
+
+def test_reference_deck_validates_and_warns_exactly_the_no_counterpart_keywords(reference):
+    data, warnings = reference
+    parse_spec(data)
+    assert [w.split(": ")[1] for w in warnings] == REFERENCE_WARNED
+    assert all(w.startswith("line ") and w.endswith("; ignored") for w in warnings)
+    assert warnings[7] == "line 53: graphics: no counterpart (graphics are not part of a run spec); ignored"
+    assert "not defined by the report" in warnings[-1]
+
+
+def test_reference_deck_is_the_seed_scene(reference):
+    data, _ = reference
+    spec = parse_spec(data)
+    seed = parse_spec(load_yaml(SEED_SCENE.read_text(encoding="utf-8"), str(SEED_SCENE)))
+    assert spec.title == "disconnect 04"
+    assert spec.units == "cgs" and spec.dimension == 2 and not spec.cylindrical
+    assert spec.materials == seed.materials
+    assert list(spec.regions) == ["projectile", "cylinder", "cone"]
+    assert spec.regions == seed.regions  # shapes, densities, velocities, transforms in order
+    assert spec.groups == seed.groups == {"cylinder": ["cylinder"], "cone": ["cone"]}
+    assert spec.smoothing == seed.smoothing
+    assert spec.particles == seed.particles and spec.particles.nparticles == 3000
+    assert spec.density_method == "continuity"
+    assert spec.control == seed.control and spec.control.max_time == 2e-4
+    assert spec.control.max_steps is None  # max_steps 0: no limit
+    assert spec.output.history.interval == 0  # 1e-12: every step
+    assert spec.output.snapshots == seed.output.snapshots
+    assert spec.output.restart.interval == 5e-7
+    (probe,) = spec.output.probes
+    assert (probe.name, probe.kind, probe.position) == ("lagrangian_1", "lagrangian", [0, 0, 0])
+    assert probe.variables == ["yield", "shear_modulus", "sigma_th", "sqrt_J2"]
+    assert probe.variables == seed.output.probes[0].variables
+    assert data["coupling"] == {
+        "disconnect_objects": True, "factors": [{"groups": ["cone", "cylinder"], "factor": 0.5}]
+    }
+    assert spec.coupling.disconnect_objects and spec.coupling.factors[0].factor == 0.5
+
+
+def test_reference_render_loads_back_equal(reference, tmp_path):
+    data, warnings = reference
+    text = render_spec_yaml(data, warnings, "disconnect_factor.sphinx",
+                            schema_path="../schemas/run_spec.schema.json")
+    lines = text.splitlines()
+    assert lines[0] == "# yaml-language-server: $schema=../schemas/run_spec.schema.json"
+    assert "disconnect_factor.sphinx" in lines[1]
+    assert all(any(w in line for line in lines if line.startswith("#")) for w in warnings)
+    path = tmp_path / "seed.yaml"
+    path.write_text(text, encoding="utf-8")
+    assert load_spec(path) == parse_spec(data)
+    # A validated RunSpec renders to the same text as the dict it came from.
+    assert render_spec_yaml(parse_spec(data), warnings, "disconnect_factor.sphinx",
+                            schema_path="../schemas/run_spec.schema.json") == text
+
+
+def test_render_without_warnings_or_schema(tmp_path):
+    data, warnings = import_deck(BASE)
+    assert warnings == []
+    text = render_spec_yaml(data, warnings, "base.sphinx", schema_path=None)
+    assert text.startswith("# Imported from the SPHINX deck base.sphinx")
+    path = tmp_path / "base.yaml"
+    path.write_text(text, encoding="utf-8")
+    assert load_spec(path) == parse_spec(data)
+
+
+def test_import_file(tmp_path):
+    deck = tmp_path / "base.sphinx"
+    deck.write_text(BASE, encoding="utf-8")
+    spec, warnings = import_file(deck)
+    assert spec.regions["plate"].shape.upper == [1.0, 0.2] and warnings == []
+    bad = tmp_path / "bad.sphinx"
+    bad.write_text(_base(replace={3: "nparticles 0;"}), encoding="utf-8")
+    with pytest.raises(SpecError) as info:  # valid deck syntax, invalid spec
+        import_file(bad)
+    assert info.value.source == str(bad)
+    assert info.value.problems[0][0] == "particles.nparticles"
+    with pytest.raises(SpecError, match="file not found") as info:
+        import_file(tmp_path / "missing.sphinx")
+    assert info.value.source == str(tmp_path / "missing.sphinx")
+
+
+# --- translations beyond the reference deck ----------------------------------
+
+
+def test_wrapped_deck_titles_steps_and_history_interval():
+    deck = "{\n problem_title impact test;\n max_steps 50;\n history_dump_deltat 1e-7;\n" + BASE + "}"
+    data, _ = import_deck(deck)
+    assert data["title"] == "impact test"
+    assert data["control"] == {"max_time": 1e-5, "max_steps": 50}
+    assert data["output"]["history"] == {"interval": 1e-7}  # not tiny: kept
+    parse_spec(data)
+
+
+def test_box_corner_to_corner_sphere_and_eulerian_probes():
+    data, _ = import_deck(_base(
+        "create_region ball {", " density 2.7; type sphere radius 0.1; eos_material al;",
+        " velocity -1.e4 0. 0.;", "}", "end_region;",
+        "eulerian_probe 0.5 0.1 0.;", "lagrangian_probe 0. 0. 0.;", "eulerian_probe 1. 1. 0.;",
+        "probe_dump_variables pressure density;", "probe_dump_variables pressure;",
+        replace={6: "    type box 0. 0. 1. 0.2;"},
+    ))
+    assert data["regions"]["plate"]["shape"] == {"type": "box", "lower": [0, 0], "upper": [1, 0.2]}
+    assert data["regions"]["ball"]["shape"] == {"type": "sphere", "radius": 0.1}
+    assert data["regions"]["ball"]["velocity"] == [-1e4, 0, 0]
+    probes = data["output"]["probes"]
+    assert [(p["name"], p["kind"]) for p in probes] == [
+        ("eulerian_1", "eulerian"), ("lagrangian_1", "lagrangian"), ("eulerian_2", "eulerian")]
+    assert all(p["variables"] == ["pressure", "density"] for p in probes)
+    parse_spec(data)
+
+
+def test_strength_false_makes_fluids_with_a_warning():
+    deck = _base(
+        "strength FALSE;",
+        "strength_parameters elastic_perfectly_plastic al_s { shear_modulus 2.65e11; yield 2.75e9; }",
+        "end_strength;",
+        "// debug_flow TRUE;",
+        "debug_global TRUE;",
+        replace={8: "    eos_model linear_us_up; strength_material al_s;"},
+    )
+    data, warnings = import_deck(deck)
+    assert "strength" not in data["regions"]["plate"]
+    assert data["materials"]["strength"]["al_s"]["yield"] == 2.75e9
+    assert warnings == [
+        "line 8: strength_material: ignored because strength is FALSE (line 15); "
+        "region plate is a fluid",
+        "line 19: debug_global: no counterpart (SPHINX debugging switches are not part of a "
+        "run spec); ignored",
+    ]
+    parse_spec(data)
+
+
+def test_no_counterpart_table_covers_the_brief():
+    for keyword in ("graphics", "step_print_delta", "heff_fsteps", "nparticle_mult", "debug_*"):
+        assert keyword in NO_COUNTERPART
+
+
+# --- malformed decks ---------------------------------------------------------
+
+MALFORMED = {
+    "unterminated comment": ("dimension 2;\n  /* never closed\nmax_time 1.;\n",
+                             1, 2, 3, "unterminated comment"),
+    "stray comment end": ("dimension 2; */\n", 1, 1, 14, "without an opening '/*'"),
+    "missing semicolon": ("problem_title a\nrun_title b;\n", 1, 1, 16, "missing ';'"),
+    "missing semicolon before brace": ("create_region r {\n  density 2.7\n}\nend_region;\n",
+                                       1, 2, 14, "missing ';'"),
+    "missing semicolon at end": ("dimension 2", 1, 1, 12, "missing ';'"),
+    "extra brace": ("dimension 2;\n}\n", 1, 2, 1, "unbalanced braces"),
+    "unclosed brace": ("{\n  dimension 2;\n", 1, 1, 1, "never closed"),
+    "unclosed block": ("create_region r {\n  density 2.7;\n", 1, 1, 17, "never closed"),
+    "text after the deck": ("{ dimension 2; }\nmax_time 1.;\n", 1, 2, 1, "after the '}'"),
+    "end_region without create_region": ("dimension 2;\n  end_region;\n", 1, 2, 3,
+                                         "unknown block end: end_region without"),
+    "wrong block end": ("create_region r {\n  density 2.7;\n}\nend_eos;\n", 1, 4, 1,
+                        "does not close a create_region block"),
+    "missing block end": ("create_region r {\n  density 2.7;\n}\ndimension 2;\n", 1, 4, 1,
+                          "expected 'end_region;'"),
+    "nested block": ("create_region r {\n  create_region s { }\n}\nend_region;\n", 1, 2, 3,
+                     "cannot be nested"),
+    "block without braces": ("create_region r;\n", 1, 1, 1, "needs a '{ ... }' block"),
+    "non-numeric density": (_base(replace={5: "    density abc;"}), 1, 5, 13,
+                            "density: expected a number, got 'abc'"),
+    "boolean expected": (_base("h_vary yes;"), 1, 15, 8, "expected TRUE or FALSE"),
+    "integer expected": (_base(replace={3: "nparticles 400.5;"}), 1, 3, 12,
+                         "expected an integer"),
+    "translate_region argument count": (_base("translate_region plate 0. 1.;"), 1, 15, 1,
+                                        "wrong number of arguments: translate_region takes 4"),
+    "translate_region unknown region": (_base("translate_region plat 0. 1. 0.;"), 1, 15, 18,
+                                        "unknown region 'plat'"),
+    "rotate_region before its region": ("rotate_region r 0. 0. 90.;\n" + BASE, 1, 1, 15,
+                                        "unknown region 'r'"),
+    "group unknown region": (_base("group g plate disk;"), 1, 15, 15, "unknown region 'disk'"),
+    "unknown keyword": (_base("  frobnicate 1;"), 1, 15, 3, "unknown keyword 'frobnicate'"),
+    "unknown region keyword": (_base(replace={7: "    eos_material al; colour red;"}), 1, 7, 22,
+                               "unknown keyword 'colour' in a create_region block"),
+    "eos_model mismatch": (_base(replace={8: "    eos_model mie_gruneisen;"}), 1, 8, 15,
+                           "eos_model 'mie_gruneisen' disagrees with eos_parameters al"),
+    "strength_model mismatch": (_base(
+        "strength_parameters elastic_perfectly_plastic al_s { shear_modulus 1e11; yield 1e9; }",
+        "end_strength;",
+        replace={8: "strength_material al_s; strength_model johnson_cook;"}), 1, 8, 40,
+        "strength_model 'johnson_cook' disagrees with strength_parameters al_s"),
+    "unknown eos material": (_base(replace={7: "    eos_material cu;"}), 1, 7, 18,
+                             "eos_material 'cu' has no eos_parameters"),
+    "unknown region type": (_base(replace={6: "    type torus radius 1.;"}), 1, 6, 10,
+                            "unknown region type 'torus'"),
+    "cylindrical TRUE": (_base("cylindrical TRUE;"), 1, 15, 13, "cylindrical TRUE cannot be honoured"),
+    "use_grid_gen FALSE": (_base("use_grid_gen FALSE;"), 1, 15, 14, "cannot be honoured"),
+    "disconnect_factor non-number": (_base("disconnect_objects TRUE;", "group a plate;",
+                                           "disconnect_factor half a b;"), 1, 17, 19,
+                                     "disconnect_factor: expected a number, got 'half'"),
+    "disconnect_factor unknown group": (_base("disconnect_objects TRUE;", "group a plate;",
+                                              "disconnect_factor 0.5 a b;"), 1, 17, 25,
+                                        "unknown group 'b'"),
+    "disconnect_factor without disconnect_objects": (
+        _base("group a plate;", "disconnect_factor 0.5 a a2;"), 2, 16, 1,
+        "needs disconnect_objects TRUE"),
+    "keyword given twice": (_base("max_time 2.e-5;"), 1, 15, 1,
+                            "max_time given twice (first at line 2)"),
+    "unknown variable": (_base("dump_variables pressure vel;"), 1, 15, 25,
+                         "unknown variable 'vel'"),
+    "box corners vs dimension": (_base(replace={6: "    type box 0. 0. 0. 1. 1. 1.;"}), 1, 6, 5,
+                                 "2 x dimension = 4 numbers in 2D, got 6"),
+    "region without density": (_base(replace={5: ""}), 1, 4, 15, "has no density"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", MALFORMED, ids=list(MALFORMED))
+def test_malformed_deck(case):
+    deck, count, line, column, reason = MALFORMED[case]
+    with pytest.raises(SpecError) as info:
+        import_deck(deck, "bad.sphinx")
+    error = info.value
+    assert error.source == "bad.sphinx"
+    assert len(error.problems) == count, error.problems
+    path, message = error.problems[0]
+    assert path == f"line {line}, column {column}", message
+    assert reason in message
+    assert str(error).startswith(f"bad.sphinx: line {line}, column {column}: ")
+
+
+def test_semantic_problems_are_all_reported_in_deck_order():
+    deck = _base("translate_region plat 0. 1. 0.;", "frobnicate;", "cylindrical TRUE;",
+                 replace={5: "    density abc;"})
+    with pytest.raises(SpecError) as info:
+        import_deck(deck)
+    assert [path for path, _ in info.value.problems] == [
+        "line 5, column 13", "line 15, column 18", "line 16, column 1", "line 17, column 13"]
+
+
+STUDIES = Path(__file__).resolve().parents[1] / "studies"
+
+
+def test_reference_deck_is_the_hand_written_partial_study(reference):
+    """Field by field: the imported deck and studies/seed_partial.yaml are the same spec."""
+    imported = parse_spec(reference[0])
+    written = load_spec(STUDIES / "seed_partial.yaml")
+    assert imported.model_dump() == written.model_dump()
+
+
+def test_cli_import_writes_a_spec_that_loads_back(reference, tmp_path):
+    from typer.testing import CliRunner
+
+    from sphstudy.cli import app
+
+    out = tmp_path / "deck.yaml"
+    result = CliRunner().invoke(app, ["import-sphinx", str(REFERENCE), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "15 warnings" in result.output and "heff_fsteps" in result.output
+    assert load_spec(out).model_dump() == parse_spec(reference[0]).model_dump()
+    again = CliRunner().invoke(app, ["import-sphinx", str(REFERENCE), "-o", str(out)])
+    assert again.exit_code == 1 and "exists" in again.output
+    bad = tmp_path / "bad.sphinx"
+    bad.write_text("{ dimension 2\n max_time 1e-6; }")
+    result = CliRunner().invoke(app, ["import-sphinx", str(bad), "-o", str(tmp_path / "b.yaml")])
+    assert result.exit_code == 1 and "line" in result.output
+    assert not (tmp_path / "b.yaml").exists()
