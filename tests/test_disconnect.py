@@ -188,3 +188,44 @@ def test_damage_disconnects_cut_tension_pairs_with_a_failed_particle():
     assert abs(force_off[0]) > 1e-3 * scale  # without damage disconnects the target pulls
     assert abs(force_on[0]) < 1e-12 * scale  # with them nothing crosses
     assert on.stats[flyer, 1, 2].sum() == on.stats[flyer, 1, 0].sum() > 0  # all cut
+
+
+def test_seed_three_calculations_to_200_us():
+    """The report's three runs to its 200 us, at 800 particles to keep the suite short (the
+    deck's 3000-particle figures are in the README): welded holds, disconnected lifts off,
+    0.5 lies in between."""
+    result = {}
+    for name in ("seed_scene.yaml", "seed_partial.yaml", "seed_disconnected.yaml"):
+        data = _seed(name).model_dump(by_alias=True)
+        data["particles"] = {"nparticles": 800}
+        data["output"] = {"history": {"interval": 1.0e-6}}
+        tree = sphstudy.run(sphstudy.parse_spec(data))
+        assert tree.attrs["status"] == "completed" and tree.attrs["end_time"] == 2.0e-4
+        h = tree["history"].ds
+        result[name] = (h.interface_gap.values[-1, 0] / tree.attrs["spacing"],
+                        h.interface_coupled_fraction.values[-1, 0])
+    (g_w, c_w), (g_p, c_p), (g_d, c_d) = result.values()
+    assert abs(g_w) < 0.05 < g_p < 0.5 < 1.0 < g_d  # gaps in lattice spacings
+    assert c_d < 0.5 < c_p < c_w + 0.05
+
+
+@pytest.mark.parametrize("criterion, opening, scaled", [
+    ("pressure", 0.0, True), ("separation", 0.0, False), ("separation", 1.0e3, True)])
+def test_tension_criteria(criterion, opening, scaled):
+    """``pressure`` sees the uniform tension; ``separation`` only pairs that open."""
+    def force(coupling):
+        spec = sphstudy.parse_spec(tiny_spec(
+            coupling={**coupling, "tension": criterion},
+            regions={"flyer": {"velocity": [-opening, 0.0]}, "target": {"velocity": [0.0, 0.0]}}))
+        scene = build_scene(spec)
+        s = scene.state
+        s.rho[:] = 0.995 * s.rho
+        Simulation(s, scene.table, scene.numerics, scene.factors).evaluate()
+        return (s.m[s.mat == 0, None] * s.dv[s.mat == 0]).sum(axis=0)
+
+    welded = force({"mode": "welded"})
+    half = force({"mode": "partial", "factor": 0.5})
+    if scaled:
+        np.testing.assert_allclose(half[0], 0.5 * welded[0], rtol=1e-9)
+    else:
+        assert np.array_equal(half, welded)
