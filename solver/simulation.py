@@ -170,12 +170,21 @@ def _smoothing_from_density(m, rho, h_inp, dim, h):
         h[i] = h_inp * (m[i] / rho[i]) ** (1.0 / dim)
 
 
+#: ``average_nn`` keeps h within these multiples of the density law ``h_inp (m/rho)^(1/d)``,
+#: so that a particle at a free surface or flung away cannot grow h without bound.
+STEER_BOUNDS = (0.5, 2.0)
+
+
 @njit(cache=True, parallel=True)
-def _steer_smoothing(nn, target, dim, h):
-    """Move h toward ``target`` neighbours: half the estimated change, at most 10 %."""
+def _steer_smoothing(nn, target, m, rho, h_inp, dim, h):
+    """Move h toward ``target`` neighbours: half the estimated change, at most 10 % a call,
+    and within ``STEER_BOUNDS`` of the density law."""
+    lo, hi = STEER_BOUNDS
     for i in prange(h.shape[0]):
         ratio = (target / max(nn[i], 1)) ** (1.0 / dim)
-        h[i] *= min(max(1.0 + 0.5 * (ratio - 1.0), 0.9), 1.1)
+        hn = h[i] * min(max(1.0 + 0.5 * (ratio - 1.0), 0.9), 1.1)
+        h_rho = h_inp * (m[i] / rho[i]) ** (1.0 / dim)
+        h[i] = min(max(hn, lo * h_rho), hi * h_rho)
 
 
 class Simulation:
@@ -233,7 +242,7 @@ class Simulation:
         if num.average_nn:
             for _ in range(30):
                 self._kernel_sum()
-                _steer_smoothing(s.nn, float(num.average_nn), num.dim, s.h)
+                _steer_smoothing(s.nn, float(num.average_nn), s.m, s.rho, num.h_inp, num.dim, s.h)
         self.evaluate()
         self._check(first=True)
         s.dt = self.dt_candidate
@@ -257,7 +266,7 @@ class Simulation:
         if s.strength:
             strength.stress_rate(s.S, s.grad, s.mat, self.table, s.damage, s.dS)
         if num.average_nn:
-            _steer_smoothing(s.nn, float(num.average_nn), num.dim, s.h)
+            _steer_smoothing(s.nn, float(num.average_nn), s.m, s.rho, num.h_inp, num.dim, s.h)
 
     def _check(self, first=False, base=None):
         """Health and the next dt; growth is limited relative to ``base`` (the last dt)."""

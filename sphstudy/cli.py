@@ -1,4 +1,4 @@
-"""The ``sphstudy`` command line: validate, run, schema, import-sphinx and plot.
+"""The ``sphstudy`` command line: validate, run, schema, import-sphinx, plot, study and report.
 
 Exit codes: 0 success; 1 a spec that cannot be used (file, field path and reason are
 printed); 2 usage errors (typer's own); 3 a run that ended unstable (its result file is
@@ -167,4 +167,62 @@ def plot(
         err.print(Text.assemble(("error", "red"), f": {result}: {exc}"))
         raise typer.Exit(EXIT_SPEC)
     for path in paths:
+        typer.echo(str(path))
+
+
+@app.command()
+def study(
+    study_file: Path = typer.Argument(..., help="Study spec (YAML)."),
+    output: Path = typer.Option(..., "-o", "--output", help="Study directory (cases/ and study.nc)."),
+    workers: int = typer.Option(None, "--workers", min=1,
+                                help="Local worker processes (default: the number of CPUs)."),
+    scheduler: str = typer.Option(None, "--scheduler",
+                                  help="Address of a Dask distributed scheduler to run the cases on."),
+    force: bool = typer.Option(False, "--force", help="Rerun every case, finished or not."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+):
+    """Run every case of a study (skipping finished ones) and collect DIR/study.nc."""
+    from .study import load_study, run_study
+
+    try:
+        s = load_study(study_file)
+    except SpecError as exc:
+        _fail(exc, study_file)
+    unique = s.unique()
+    typer.echo(f"{study_file}: {len(s.cases)} cases, {len(unique)} unique runs -> {output}")
+    progress = Progress(TextColumn("[bold]cases"), BarColumn(),
+                        TextColumn("{task.completed}/{task.total}"), TextColumn("{task.fields[last]}"),
+                        TimeRemainingColumn(), console=err, disable=quiet, transient=False)
+    counts = {"failed": 0, "unstable": 0}
+
+    def report(done, total, key, result):
+        counts[result["status"]] = counts.get(result["status"], 0) + 1
+        progress.update(task, completed=done, last=f"{key} {result['status']}")
+
+    with progress:
+        task = progress.add_task("study", total=len(unique), last="")
+        try:
+            outcome = run_study(s, output, workers=workers, scheduler=scheduler, force=force,
+                                progress=report, command=["sphstudy", *sys.argv[1:]])
+        except KeyboardInterrupt:
+            err.print("interrupted; finished cases are kept, run the study again to continue",
+                      markup=False)
+            raise typer.Exit(EXIT_INTERRUPTED)
+    typer.echo(f"{output}: ran {outcome.ran}, skipped {outcome.skipped}, failed {outcome.failed}, "
+               f"unstable {outcome.unstable} of {outcome.total} unique runs; "
+               f"dataset {outcome.dataset}")
+
+
+@app.command()
+def report(directory: Path = typer.Argument(..., help="Study directory (holding study.nc).")):
+    """Print a table of a study's cases and write its figures (PNG) into the directory."""
+    from .collect import open_study, study_path
+    from .report import case_table, write_report
+
+    if not study_path(directory).is_file():
+        err.print(Text.assemble(("error", "red"), f": {study_path(directory)}: file not found"))
+        raise typer.Exit(EXIT_SPEC)
+    ds = open_study(directory)
+    Console(width=200).print(case_table(ds))
+    for path in write_report(ds, directory):
         typer.echo(str(path))

@@ -13,12 +13,14 @@ from typing import Any
 from pydantic import BaseModel
 
 from .spec import RunSpec
+from .study import StudySpec
 
 __all__ = ["SCHEMA_MODELS", "render_schemas", "schemas", "write_schemas"]
 
 #: Schema file name -> the model it describes.
 SCHEMA_MODELS: dict[str, type[BaseModel]] = {
     "run_spec.schema.json": RunSpec,
+    "study_spec.schema.json": StudySpec,
 }
 
 

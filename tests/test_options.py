@@ -28,7 +28,7 @@ def planar(units="cgs", **overrides):
         },
         "particles": {"spacing": length / 200},
         "control": {"max_time": 1.0e-6},
-        "output": {"snapshots": {"variables": ["pressure", "density", "h"]},
+        "output": {"snapshots": {"variables": ["pressure", "density", "h", "nn_per_point"]},
                    "probes": [{"name": "mid", "kind": "eulerian", "position": [0.3 * length],
                                "variables": ["pressure", "density"]},
                               {"name": "follow", "position": [0.3 * length],
@@ -63,10 +63,15 @@ def test_options_reach_the_impedance_match(options):
     mom = h.total_momentum.values[:, 0]
     assert np.abs(mom - mom[0]).max() <= 1e-12 * abs(mom[0])
     h_snap = tree["snapshots"].ds.h.values
-    if options.get("smoothing", {}).get("h_vary") is False:
+    mid = h_snap.shape[1] // 2  # at the impact plane, in the shocked plateau at the end
+    smoothing = options.get("smoothing", {})
+    if smoothing.get("h_vary") is False:
         assert np.all(h_snap == 1.5 * spec.particles.spacing)
+    elif smoothing.get("average_nn"):
+        nn = tree["snapshots"].ds.nn_per_point.values
+        assert np.all(nn[:, mid - 20:mid + 20] == smoothing["average_nn"])  # steered to N
     else:
-        assert h_snap[-1].min() < h_snap[0].min()  # h shrinks where the shock compressed
+        assert h_snap[-1, mid] < 0.97 * h_snap[0, mid]  # h shrinks where the shock compressed
 
 
 def test_sum_density_is_the_kernel_sum_and_conserves_momentum():

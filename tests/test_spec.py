@@ -494,7 +494,8 @@ def _walk(node: Any):
 
 def test_schemas_cover_the_run_spec():
     all_schemas = schemas()
-    assert set(all_schemas) == set(SCHEMA_MODELS) == {"run_spec.schema.json"}
+    assert set(all_schemas) == set(SCHEMA_MODELS) == {"run_spec.schema.json",
+                                                      "study_spec.schema.json"}
     run = all_schemas["run_spec.schema.json"]
     assert run == RunSpec.model_json_schema()
     assert run["additionalProperties"] is False
@@ -527,11 +528,12 @@ def test_schema_uses_only_json_schema_keywords_for_bounds():
 def test_write_schemas(tmp_path):
     target = tmp_path / "out" / "schemas"
     paths = write_schemas(target)
-    assert [p.name for p in paths] == ["run_spec.schema.json"]
-    text = paths[0].read_text()
-    assert text.endswith("}\n")
-    assert text == json.dumps(json.loads(text), indent=2, sort_keys=True) + "\n"
-    assert render_schemas()["run_spec.schema.json"] == text
+    assert [p.name for p in paths] == ["run_spec.schema.json", "study_spec.schema.json"]
+    for path in paths:
+        text = path.read_text()
+        assert text.endswith("}\n")
+        assert text == json.dumps(json.loads(text), indent=2, sort_keys=True) + "\n"
+        assert render_schemas()[path.name] == text
 
 
 def test_max_particles_is_exposed_for_the_geometry_builder():

@@ -8,9 +8,15 @@ import pytest
 
 import sphstudy
 from sphstudy.scene import build_scene
+from sphstudy.study import load_study
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
-SPECS = sorted(STUDIES.glob("**/*.yaml"))
+def _is_study(path):
+    return "study_spec.schema.json" in path.read_text().splitlines()[0]
+
+
+SPECS = sorted(p for p in STUDIES.glob("**/*.yaml") if not _is_study(p))
+STUDY_SPECS = sorted(p for p in STUDIES.glob("**/*.yaml") if _is_study(p))
 
 
 def test_there_are_studies():
@@ -25,6 +31,11 @@ def test_study_spec_builds(path):
     assert schema.is_file(), f"{path.name} points at a missing schema {schema}"
     scene = build_scene(sphstudy.load_spec(path))
     assert len(scene.state.m) > 0
+
+
+@pytest.mark.parametrize("path", STUDY_SPECS, ids=lambda p: p.name)
+def test_study_spec_resolves(path):
+    assert len(load_study(path).unique_cases()) >= 1
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,15 @@
+# yaml-language-server: $schema=../schemas/study_spec.schema.json
+# The seed scene (an aluminium plate at 1 km/s striking an iron cone welded to an iron
+# cylinder, 3000 particles to 200 us) under every coupling of the cone to the cylinder:
+# welded, disconnected, and partial at ten disconnect factors from -1 to 5. Outside mode
+# `partial` the factor is dropped, so welded and disconnected run once each: 30 cases,
+# 12 unique runs (about 30 minutes on two cores).
+#   sphstudy study studies/disconnect_factor.yaml -o disconnect_factor
+#   sphstudy report disconnect_factor
+title: seed scene, disconnect factor sweep
+base: seed_scene.yaml
+axes:
+  - field: coupling.mode
+    values: [welded, disconnected, partial]
+  - field: coupling.factor
+    values: [-1, -0.5, 0, 0.25, 0.5, 0.75, 1, 1.5, 2, 5]
