@@ -21,7 +21,6 @@ series is ``history_wall_time``.
 from __future__ import annotations
 
 import json
-import os
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -30,6 +29,7 @@ import numpy as np
 import xarray as xr
 
 from . import __version__
+from .output import write_atomic
 from .study import Study, case_outcome, case_path
 
 __all__ = ["FINAL_VARIABLES", "RESAMPLE_POINTS", "RESAMPLING", "SCALARS", "collect_study", "open_study",
@@ -212,14 +212,8 @@ def collect_study(study: Study, directory: str | Path, command: list[str] | None
 def write_study_dataset(study: Study, directory: str | Path,
                         command: list[str] | None = None) -> Path:
     """Collect the study and write ``DIR/study.nc`` (netCDF4) atomically; return its path."""
-    ds = collect_study(study, directory, command)
     path = study_path(directory)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        ds.to_netcdf(tmp, engine="netcdf4")
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    write_atomic(collect_study(study, directory, command), path)
     return path
 
 

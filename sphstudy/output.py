@@ -43,7 +43,7 @@ def build_tree(spec, scene, recorders, summary):
 
 
 def write_atomic(tree, path):
-    """Write ``tree`` to ``path`` via a temporary file in the same directory."""
+    """Write ``tree`` (a DataTree or Dataset) to ``path`` via a temporary file beside it."""
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:

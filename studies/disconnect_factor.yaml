@@ -3,7 +3,7 @@
 # cylinder, 3000 particles to 200 us) under every coupling of the cone to the cylinder:
 # welded, disconnected, and partial at ten disconnect factors from -1 to 5. Outside mode
 # `partial` the factor is dropped, so welded and disconnected run once each: 30 cases,
-# 12 unique runs (about 30 minutes on two cores).
+# 12 unique runs (about 8 minutes on two cores).
 #   sphstudy study studies/disconnect_factor.yaml -o disconnect_factor
 #   sphstudy report disconnect_factor
 title: seed scene, disconnect factor sweep
