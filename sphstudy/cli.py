@@ -7,6 +7,7 @@ still written, with the status and reason); 130 interrupted (a restart dump is k
 
 import os
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -182,7 +183,7 @@ def study(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ):
     """Run every case of a study (skipping finished ones) and collect DIR/study.nc."""
-    from .study import load_study, run_study
+    from .study import load_study, run_study, running_cases
 
     try:
         s = load_study(study_file)
@@ -192,15 +193,23 @@ def study(
     typer.echo(f"{study_file}: {len(s.cases)} cases, {len(unique)} unique runs -> {output}")
     progress = Progress(TextColumn("[bold]cases"), BarColumn(),
                         TextColumn("{task.completed}/{task.total}"), TextColumn("{task.fields[last]}"),
-                        TimeRemainingColumn(), console=err, disable=quiet, transient=False)
-    counts = {"failed": 0, "unstable": 0}
+                        TimeRemainingColumn(), TextColumn("{task.fields[running]}"),
+                        console=err, disable=quiet, transient=False)
 
     def report(done, total, key, result):
-        counts[result["status"]] = counts.get(result["status"], 0) + 1
         progress.update(task, completed=done, last=f"{key} {result['status']}")
 
+    def watch_running(stop):
+        while not stop.wait(1.0):
+            now = running_cases(output)
+            progress.update(task, running="running: " + ", ".join(
+                f"{key[:8]} {100 * frac:.0f}%" for key, frac in now.items()) if now else "")
+
+    stop = threading.Event()
     with progress:
-        task = progress.add_task("study", total=len(unique), last="")
+        task = progress.add_task("study", total=len(unique), last="", running="")
+        watcher = threading.Thread(target=watch_running, args=(stop,), daemon=True)
+        watcher.start()
         try:
             outcome = run_study(s, output, workers=workers, scheduler=scheduler, force=force,
                                 progress=report, command=["sphstudy", *sys.argv[1:]])
@@ -208,6 +217,9 @@ def study(
             err.print("interrupted; finished cases are kept, run the study again to continue",
                       markup=False)
             raise typer.Exit(EXIT_INTERRUPTED)
+        finally:
+            stop.set()
+            watcher.join()
     typer.echo(f"{output}: ran {outcome.ran}, skipped {outcome.skipped}, failed {outcome.failed}, "
                f"unstable {outcome.unstable} of {outcome.total} unique runs; "
                f"dataset {outcome.dataset}")

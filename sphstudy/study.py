@@ -26,6 +26,7 @@ import hashlib
 import itertools
 import json
 import os
+import time
 import traceback
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -58,6 +59,7 @@ __all__ = [
     "load_study",
     "parse_study",
     "read_case_status",
+    "running_cases",
     "run_case",
     "run_study",
 ]
@@ -455,6 +457,40 @@ def read_case_status(path: str | Path) -> dict[str, Any] | None:
     return out
 
 
+def progress_path(output: Path) -> Path:
+    """Where a running case reports how far it is (removed when the case ends)."""
+    return output.with_name(output.stem + ".progress.json")
+
+
+class _ProgressFile:
+    """Runner progress callback writing ``{"t", "max_time", "step"}`` at most twice a second."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self.last = 0.0
+
+    def __call__(self, state: Any, max_time: float) -> None:
+        now = time.monotonic()
+        if now - self.last < 0.5:
+            return
+        self.last = now
+        tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
+        tmp.write_text(json.dumps({"t": state.t, "max_time": max_time, "step": state.step}))
+        os.replace(tmp, self.path)
+
+
+def running_cases(directory: str | Path) -> dict[str, float]:
+    """Fraction of simulated time done by each case running now (from its progress file)."""
+    out = {}
+    for path in sorted((Path(directory) / "cases").glob("*.progress.json")):
+        try:
+            data = json.loads(path.read_text())
+            out[path.name.split(".")[0]] = data["t"] / data["max_time"]
+        except (OSError, ValueError, KeyError, ZeroDivisionError):
+            continue  # just removed, or being replaced
+    return out
+
+
 def run_case(spec_data: str, output: str) -> dict[str, Any]:
     """Worker function: run the case whose resolved run-spec mapping is the JSON text
     `spec_data` to `output`; never raises (a failure is returned).
@@ -466,18 +502,21 @@ def run_case(spec_data: str, output: str) -> dict[str, Any]:
 
     output_path = Path(output)
     failed = output_path.with_name(output_path.stem + ".failed.json")
+    running = progress_path(output_path)
+    report = _ProgressFile(running)
     try:
         spec = parse_spec(json.loads(spec_data))
         resume = restart_path(output_path).exists()
         try:
-            tree = run(spec, output_path, overwrite=True, resume=resume,
+            tree = run(spec, output_path, overwrite=True, resume=resume, progress=report,
                        command=["sphstudy", "study", f"case {output_path.stem}"])
         except SpecError:
             if not resume:
                 raise
             restart_path(output_path).unlink(missing_ok=True)  # a dump we cannot use
-            tree = run(spec, output_path, overwrite=True,
+            tree = run(spec, output_path, overwrite=True, progress=report,
                        command=["sphstudy", "study", f"case {output_path.stem}"])
+        running.unlink(missing_ok=True)
         failed.unlink(missing_ok=True)
         a = tree.attrs
         return {"status": str(a["status"]), "reason": str(a["reason"]), "steps": int(a["steps"]),
@@ -486,6 +525,7 @@ def run_case(spec_data: str, output: str) -> dict[str, Any]:
     except BaseException as exc:  # noqa: BLE001 -- any failure is the case's result
         if isinstance(exc, KeyboardInterrupt):
             raise
+        running.unlink(missing_ok=True)
         reason = f"{type(exc).__name__}: {exc}"
         record = {"status": "failed", "reason": reason, "traceback": traceback.format_exc()}
         tmp = failed.with_name(f".{failed.name}.{os.getpid()}.tmp")

@@ -290,3 +290,25 @@ def test_report_writes_table_and_figures(main_study, tmp_path, cli):
     pngs = {p.name for p in copy.glob("*.png")}
     assert {"metrics_vs_factor.png", "interface_gap_vs_time.png"} <= pngs
     assert cli("report", tmp_path / "nothing").exit_code == 1
+
+
+def test_running_cases_report_their_progress_and_clean_up(tmp_path):
+    from types import SimpleNamespace
+
+    from sphstudy.study import _ProgressFile, progress_path, running_cases
+
+    cases = tmp_path / "cases"
+    cases.mkdir()
+    report = _ProgressFile(progress_path(cases / "0123456789abcdef.nc"))
+    report(SimpleNamespace(t=2.5e-6, step=40), 1.0e-5)
+    assert running_cases(tmp_path) == {"0123456789abcdef": 0.25}
+    report(SimpleNamespace(t=5.0e-6, step=80), 1.0e-5)  # within half a second: not rewritten
+    assert running_cases(tmp_path) == {"0123456789abcdef": 0.25}
+    (cases / "feedfacefeedface.progress.json").write_text("{not json")
+    assert set(running_cases(tmp_path)) == {"0123456789abcdef"}  # a torn file is skipped
+
+
+def test_a_finished_study_leaves_no_progress_files(main_study):
+    _, out, outcome = main_study
+    assert outcome.ran > 0 and (out / "cases").is_dir()
+    assert not list(out.rglob("*.progress.json"))
