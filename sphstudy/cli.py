@@ -220,6 +220,7 @@ def study(
         finally:
             stop.set()
             watcher.join()
+            progress.update(task, running="")
     typer.echo(f"{output}: ran {outcome.ran}, skipped {outcome.skipped}, failed {outcome.failed}, "
                f"unstable {outcome.unstable} of {outcome.total} unique runs; "
                f"dataset {outcome.dataset}")
