@@ -4,7 +4,6 @@ Material parameters live in one row of a table (see ``materials.py``) so that a
 particle's material is an integer index and one compiled loop serves all materials.
 """
 
-import numpy as np
 from numba import njit, prange
 
 from .materials import C0, GAMMA0, GAMMA1, PMIN, RHO0, S

@@ -70,7 +70,6 @@ def rotate_velocity(velocity, transforms, dim):
 
 def contains_local(shape, p):
     """Mask of points ``p`` (M, dim), in the shape's own frame, inside the shape."""
-    dim = p.shape[1]
     kind, q = shape.kind, shape.params
     if kind == "box":
         lo = np.asarray(q["lower"], dtype=float)

@@ -430,7 +430,6 @@ def plot_history(tree: Any, variables: Sequence[str] | str = DEFAULT_HISTORY) ->
     t = np.asarray(time.values, dtype=float) * factor
     fig = _new_figure(figsize=(9.0, 1.0 + 2.6 * len(panels)), dpi=150)
     axes = fig.subplots(len(panels), 1, squeeze=False, sharex=True)[:, 0]
-    region_names = ([str(r) for r in hist["region"].values] if "region" in hist.coords else [])
     styles = ["-", "--", ":", "-."]
     scalar_colours = iter(_PALETTE)
 

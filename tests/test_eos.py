@@ -8,7 +8,6 @@ c^2 = dP/drho|_e + (P/rho^2) dP/de|_rho, the slope of P along an isentrope.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
