@@ -1,9 +1,11 @@
-"""Integral quantities for the history (MODEL.md section 9) and probe sampling."""
+"""Integral quantities for the history (MODEL.md section 9), probe sampling and the
+particle-order measures of the stability checks."""
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .kernels import SUPPORT, kernel_w
+from .neighbours import cell_of
 
 
 @njit(cache=True)
@@ -94,3 +96,32 @@ def mean_nearest_distance(x, a, b):
 def group_pair_counts(stats, group, a, b):
     """Neighbour pairs between groups a and b: all, in tension, cut, partially coupled."""
     return stats[group == a, b, :].sum(axis=0)
+
+
+@njit(cache=True, parallel=True)
+def closest_pair_fraction(x, m, rho, h, lo, size, ncx, ncy, start, order, out):
+    """``out_i = min_j r_ij / d_ij`` over neighbours within the support, with
+    ``d_ij = (d_i + d_j) / 2`` and ``d_i = (m_i / rho_i)^(1/dim)`` the local particle
+    spacing: 1 on an undisturbed lattice, near 0 where particles clump in pairs; inf for
+    a particle without neighbours. The spacing comes from the density, not from h, so the
+    measure does not depend on how h is chosen."""
+    n, dim = x.shape
+    two_d = dim > 1
+    inv = 1.0 / dim
+    for i in prange(n):
+        best = np.inf
+        di = (m[i] / rho[i]) ** inv
+        cx, cy = cell_of(x[i, 0], x[i, 1] if two_d else 0.0, lo, size, ncx, ncy)
+        for ky in range(max(cy - 1, 0), min(cy + 2, ncy)):
+            for kx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+                cell = ky * ncx + kx
+                for k in range(start[cell], start[cell + 1]):
+                    j = order[k]
+                    if j == i:
+                        continue
+                    dx = x[i, 0] - x[j, 0]
+                    dy = x[i, 1] - x[j, 1] if two_d else 0.0
+                    r = np.sqrt(dx * dx + dy * dy)
+                    if r < SUPPORT * 0.5 * (h[i] + h[j]):
+                        best = min(best, 2.0 * r / (di + (m[j] / rho[j]) ** inv))
+        out[i] = best

@@ -31,7 +31,7 @@ from .neighbours import cell_of
 
 @njit(cache=True, parallel=True)
 def pair_rates(x, v, m, rho, h, p, c, sig, strength, continuity, kernel,
-               alpha, beta, eps, lo, size, ncx, ncy, start, order, links,
+               alpha, beta, eps, lo, size, ncx, ncy, start, order, links, astress,
                dv, drho, de, grad, nn, mumax, stats):
     """Fill the rates of all particles.
 
@@ -40,6 +40,8 @@ def pair_rates(x, v, m, rho, h, p, c, sig, strength, continuity, kernel,
     ``G_i^ab = sum_j (m_j/rho_j) (v_j - v_i)^a dW_ij/dx_i^b`` when it has N rows.
     ``drho`` is written only when ``continuity``. ``stats[i, b]`` (N rows with groups)
     counts i's neighbours in group b: all, in tension, cut (w = 0), partial (w != 0, 1).
+    ``astress`` is ``(R, n, w_dp)`` of ``artificial_stress.py`` (``R`` with zero rows: off;
+    ``w_dp = W(1/h_inp, 1)``, the kernel at one spacing for unit h).
     """
     n, dim = x.shape
     two_d = dim > 1
@@ -47,6 +49,8 @@ def pair_rates(x, v, m, rho, h, p, c, sig, strength, continuity, kernel,
     group, factors, damage, objects, cut_damaged, criterion = links
     grouped = group.shape[0] == n
     dmg = cut_damaged and damage.shape[0] == n
+    R, an, w_dp = astress
+    repel = R.shape[0] == n
     for i in prange(n):
         gi = group[i] if grouped else -1
         if grouped:
@@ -77,6 +81,7 @@ def pair_rates(x, v, m, rho, h, p, c, sig, strength, continuity, kernel,
         gyx = 0.0
         gyy = 0.0
         qvisc = 0.0
+        qrep = 0.0
         count = 0
         mmax = 0.0
         cx, cy = cell_of(xi, yi, lo, size, ncx, ncy)
@@ -138,6 +143,17 @@ def pair_rates(x, v, m, rho, h, p, c, sig, strength, continuity, kernel,
                         sxx = sxxi - p[j] / (rhoj * rhoj)
                         sxy = 0.0
                         syy = sxx
+                    if repel:
+                        hd = hij if dim == 1 else hij * hij
+                        fn = (kernel_w(kernel, r, hij, dim) * hd / w_dp) ** an
+                        rxx = fn * (R[i, 0, 0] + R[j, 0, 0])
+                        rxy = fn * (R[i, 0, 1] + R[j, 0, 1]) if two_d else 0.0
+                        ryy = fn * (R[i, 1, 1] + R[j, 1, 1]) if two_d else 0.0
+                        sxx += rxx
+                        sxy += rxy
+                        syy += ryy
+                        qrep += mj * (rxx * dvx * gx + rxy * (dvx * gy + dvy * gx)
+                                      + ryy * dvy * gy)
                     ax += mj * ((sxx - pij) * gx + sxy * gy)
                     ay += mj * (sxy * gx + (syy - pij) * gy)
                     txx += mj * dvx * gx
@@ -153,7 +169,7 @@ def pair_rates(x, v, m, rho, h, p, c, sig, strength, continuity, kernel,
         dv[i, 0] = ax
         if two_d:
             dv[i, 1] = ay
-        de[i] = -(sxxi * txx + sxyi * (txy + tyx) + syyi * tyy) + 0.5 * qvisc
+        de[i] = -(sxxi * txx + sxyi * (txy + tyx) + syyi * tyy) + 0.5 * (qvisc - qrep)
         if continuity:
             drho[i] = -rhoi * (gxx + gyy)
         if keep_grad:

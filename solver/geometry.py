@@ -14,7 +14,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Shape:
-    """``kind`` is cylinder, cone, sphere or box; ``params`` holds its dimensions."""
+    """``kind`` is cylinder, cone, sphere, ring or box; ``params`` holds its dimensions."""
 
     kind: str
     params: dict
@@ -79,6 +79,9 @@ def contains_local(shape, p):
     rad = np.abs(p[:, 0])
     if kind == "sphere":
         return np.sum(p * p, axis=1) <= q["radius"] ** 2
+    if kind == "ring":
+        r2 = np.sum(p * p, axis=1)
+        return (r2 >= q["inner_radius"] ** 2) & (r2 <= q["outer_radius"] ** 2)
     half = 0.5 * q["length"]
     if kind == "cylinder":
         return (rad <= q["radius"]) & (np.abs(y) <= half)
@@ -108,6 +111,8 @@ def measure(shape, dim):
         return 2.0 * q["radius"] * q["length"]
     if shape.kind == "cone":
         return q["radius"] * q["length"]
+    if shape.kind == "ring":
+        return np.pi * (q["outer_radius"] ** 2 - q["inner_radius"] ** 2)
     return np.pi * q["radius"] ** 2
 
 
@@ -115,8 +120,8 @@ def _local_bounds(shape, dim):
     q = shape.params
     if shape.kind == "box":
         return np.asarray(q["lower"], dtype=float), np.asarray(q["upper"], dtype=float)
-    if shape.kind == "sphere":
-        r = q["radius"]
+    if shape.kind in ("sphere", "ring"):
+        r = q.get("radius", q.get("outer_radius"))
         return -np.full(dim, r), np.full(dim, r)
     r, half = q["radius"], 0.5 * q["length"]
     return np.array([-r, -half]), np.array([r, half])

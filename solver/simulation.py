@@ -13,8 +13,9 @@ import numpy as np
 from numba import njit, prange
 
 from . import eos, forces, neighbours, strength
+from .artificial_stress import artificial_stress
 from .coupling import NSTATS
-from .kernels import CUBIC_SPLINE, SUPPORT
+from .kernels import CUBIC_SPLINE, SUPPORT, kernel_w
 from .materials import SHEAR
 
 
@@ -40,6 +41,8 @@ class Numerics:
     objects: bool = False  # group disconnects (the factor table applies)
     cut_damaged: bool = False  # damage disconnects (pairs in tension with a failed particle)
     criterion: int = 0  # tension criterion code (coupling.TENSION_CODES)
+    stress_epsilon: float = 0.0  # artificial stress coefficient; 0 is off
+    stress_n: float = 4.0  # artificial stress exponent
 
 
 @dataclass
@@ -198,6 +201,7 @@ class Simulation:
             factors, dtype=np.float64)
         self.num = numerics
         self.status = None  # None while healthy, else the reason the run stopped
+        self.criterion = None  # which check stopped it: non_finite, runaway, dt_collapse, ...
         self.broken = False  # True once the state holds non-finite values
         self.dt_candidate = np.inf
         self.vmax = 0.0
@@ -212,6 +216,11 @@ class Simulation:
                       self.num.cut_damaged, self.num.criterion)
         self._half = {k: np.empty_like(getattr(state, k)) for k in self._integrated()}
         self._no_plastic = np.zeros(0)
+        n, dim = state.x.shape
+        num = self.num
+        self._R = np.zeros((n if num.stress_epsilon > 0.0 else 0, dim, dim))
+        self.astress = (self._R, float(num.stress_n),
+                        kernel_w(num.kernel, 1.0 / num.h_inp, 1.0, dim))
 
     def resume(self, state):
         """Continue from a state saved between steps (its rates are part of it)."""
@@ -252,17 +261,20 @@ class Simulation:
         s, num = self.state, self.num
         if num.h_vary and not num.average_nn:
             _smoothing_from_density(s.m, s.rho, num.h_inp, num.dim, s.h)
-        cells = self._cells()
+        cells = self.cells = self._cells()  # kept: they match x until the next drift
         if num.sum_density:
             self._kernel_sum(cells)
             s.rho[:] = self._rho_sum
         s.eos_limited += eos.evaluate_eos(s.rho, s.e, s.mat, self.table, s.p, s.csq, s.damage)
         if s.strength:
             strength.stress_over_rho2(s.S, s.p, s.rho, s.damage, self._sig)
+        if self._R.shape[0]:
+            artificial_stress(s.p, s.S, s.rho, num.stress_epsilon, self._R)
         np.sqrt(s.csq, out=self._c)
         forces.pair_rates(s.x, s.v, s.m, s.rho, s.h, s.p, self._c, self._sig, s.strength,
                           not num.sum_density, num.kernel, num.alpha, num.beta, num.eps,
-                          *cells, self.links, s.dv, s.drho, s.de, s.grad, s.nn, s.mumax, s.stats)
+                          *cells, self.links, self.astress, s.dv, s.drho, s.de, s.grad, s.nn,
+                          s.mumax, s.stats)
         if s.strength:
             strength.stress_rate(s.S, s.grad, s.mat, self.table, s.damage, s.dS)
         if num.average_nn:
@@ -274,15 +286,20 @@ class Simulation:
         dt, self.vmax, bad = _scan(s.x, s.v, s.rho, s.e, s.h, s.csq, s.mat, self.table, s.mumax,
                                    s.dv, num.alpha, num.beta, num.cfl, num.force_factor)
         if bad >= 0:
-            self.status = f"non-finite state at particle {bad}"
+            self.stop("non_finite", f"non-finite state at particle {bad}")
             self.broken = True
         elif self.vmax > num.max_velocity:
-            self.status = f"runaway velocity {self.vmax:.6g} > {num.max_velocity:.6g}"
+            self.stop("runaway", f"runaway velocity {self.vmax:.6g} > {num.max_velocity:.6g}")
         if not first:
             dt = min(dt, num.growth * (s.dt if base is None else base))
-            if dt < num.min_dt and self.status is None:
-                self.status = f"time step collapse: dt {dt:.6g} < {num.min_dt:.6g}"
+            if dt < num.min_dt:
+                self.stop("dt_collapse", f"time step collapse: dt {dt:.6g} < {num.min_dt:.6g}")
         self.dt_candidate = dt
+
+    def stop(self, criterion, reason):
+        """Stop the run for ``reason``; the first failed check is the one kept."""
+        if self.status is None:
+            self.status, self.criterion = reason, criterion
 
     def step(self, t_end=np.inf):
         """One kick-drift-kick step, not past ``t_end``. Sets ``status`` on failure."""
@@ -294,7 +311,7 @@ class Simulation:
             _update(getattr(s, name), half, getattr(s, self._rate_of[name]), self._half[name])
         _update(s.x, dt, self._half["v"], s.x)
         if not _all_finite(s.x):  # no neighbour search on a broken state
-            self.status = "non-finite positions"
+            self.stop("non_finite", "non-finite positions")
             self.broken = True
             return
         for name in self._integrated():

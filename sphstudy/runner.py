@@ -1,8 +1,9 @@
 """The run loop: initialise, step, sample, dump restarts, write the result.
 
-A run ends ``completed`` (reached ``max_time`` or ``max_steps``) or ``unstable`` (the
-solver's health check stopped it: non-finite values, runaway velocity, dt collapse);
-either way the result holds everything sampled up to the end. An interrupted run (Ctrl-C)
+A run ends ``completed`` (reached ``max_time`` or ``max_steps``) or ``unstable`` (a
+stability check stopped it: non-finite values, runaway velocity, dt collapse, the EOS
+singularity, energy error, clumping; see ``stability.py``), and is classified ``stable``
+or ``unstable: <reason>``; either way the result holds everything sampled up to the end. An interrupted run (Ctrl-C)
 dumps a restart file instead and writes no result; ``resume=True`` continues it.
 """
 
@@ -22,10 +23,11 @@ from .errors import SpecError
 from .output import build_tree, write_atomic
 from .recorders import Recorders
 from .scene import build_scene
+from .stability import StabilityMonitor
 
 #: Default dt-collapse threshold, as a fraction of the first time step.
 MIN_DT_FRACTION = 1.0e-4
-RESTART_VERSION = 1
+RESTART_VERSION = 2
 
 
 def restart_path(output):
@@ -46,10 +48,10 @@ class _Restart:
     def due(self, t):
         return self.path is not None and t >= self.next
 
-    def write(self, sim, recorders, wall):
+    def write(self, sim, monitor, recorders, wall):
         payload = {"version": RESTART_VERSION, "spec": self.spec_json,
                    "state": sim.state.to_dict(), "min_dt": sim.num.min_dt,
-                   "recorders": recorders, "wall": wall, "next": self.next}
+                   "monitor": monitor, "recorders": recorders, "wall": wall, "next": self.next}
         tmp = self.path.with_name(self.path.name + ".tmp")
         with open(tmp, "wb") as fh:
             pickle.dump(payload, fh, protocol=pickle.HIGHEST_PROTOCOL)
@@ -89,20 +91,23 @@ def _interrupts_between_steps():
         signal.signal(signal.SIGINT, previous)
 
 
-def _loop(sim, ctl, recorders, restart, progress, start, interrupts):
-    """Step until done; sample, dump restarts and report progress between steps."""
+def _loop(sim, ctl, monitor, recorders, restart, progress, start, interrupts):
+    """Step until done; check, sample, dump restarts and report progress between steps."""
     s = sim.state
-    while sim.status is None and s.t < ctl.max_time and (
-            ctl.max_steps is None or s.step < ctl.max_steps):
+
+    def at_end():
+        return s.t >= ctl.max_time or (ctl.max_steps is not None and s.step >= ctl.max_steps)
+
+    while sim.status is None and not at_end():
         sim.step(ctl.max_time)
         wall = time.perf_counter() - start
-        done = sim.status is not None or s.t >= ctl.max_time or (
-            ctl.max_steps is not None and s.step >= ctl.max_steps)
         if not sim.broken:  # a state holding NaN is not a result: keep the last good one
-            recorders.sample(sim, wall, force=done)
+            monitor.check(sim, force=at_end())
+            recorders.sample(sim, wall, force=sim.status is not None or at_end())
+        done = sim.status is not None or at_end()
         if not done and restart.due(s.t):
             restart.advance(s.t)
-            restart.write(sim, recorders, wall)
+            restart.write(sim, monitor, recorders, wall)
         if progress is not None:
             progress(s, ctl.max_time)
         if interrupts["pending"]:
@@ -126,10 +131,11 @@ def run(spec, output=None, *, resume=False, overwrite=False, progress=None, comm
         payload = restart.load()
         sim.num.min_dt = payload["min_dt"]
         sim.resume(State.from_dict(payload["state"]))
-        recorders = payload["recorders"]
+        monitor, recorders = payload["monitor"], payload["recorders"]
         wall0 = payload["wall"]
     else:
         sim.initialise()
+        monitor = StabilityMonitor(ctl, sim)
         recorders = Recorders(spec, scene)  # after the first evaluation: it finds the interfaces
         if ctl.min_dt is None:
             sim.num.min_dt = MIN_DT_FRACTION * sim.state.dt
@@ -138,10 +144,10 @@ def run(spec, output=None, *, resume=False, overwrite=False, progress=None, comm
     steps0 = sim.state.step
     try:
         with _interrupts_between_steps() as interrupts:
-            _loop(sim, ctl, recorders, restart, progress, start, interrupts)
+            _loop(sim, ctl, monitor, recorders, restart, progress, start, interrupts)
     except KeyboardInterrupt:
         if restart.path is not None:
-            restart.write(sim, recorders, time.perf_counter() - start)
+            restart.write(sim, monitor, recorders, time.perf_counter() - start)
         raise
     wall = time.perf_counter() - start
     s = sim.state
@@ -154,6 +160,7 @@ def run(spec, output=None, *, resume=False, overwrite=False, progress=None, comm
         "wall_time": wall,
         "particle_steps_per_second": len(s.m) * (nsteps - steps0) / max(wall - wall0, 1e-12),
         "eos_limited": s.eos_limited,
+        **monitor.summary(sim),
         "command": command,
     }
     tree = build_tree(spec, scene, recorders, summary)

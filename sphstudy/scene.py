@@ -65,7 +65,8 @@ def _row(spec, region):
               gamma1=eos.gamma1, pmin=eos.pmin)
     if region.strength is not None:
         st = spec.materials.strength[region.strength]
-        kw.update(shear_modulus=st.shear_modulus, yield_stress=st.yield_)
+        kw.update(shear_modulus=st.shear_modulus,
+                  yield_stress=getattr(st, "yield_", np.inf))  # `elastic` never yields
     return material_row(**kw)
 
 
@@ -131,5 +132,7 @@ def build_scene(spec: RunSpec) -> Scene:
         max_velocity=ctl.max_velocity if ctl.max_velocity is not None else vmax,
         min_dt=ctl.min_dt if ctl.min_dt is not None else 0.0,
         objects=bool(pair_factors), cut_damaged=coupling.disconnect_damage,
-        criterion=TENSION_CODES[coupling.tension])
+        criterion=TENSION_CODES[coupling.tension],
+        stress_epsilon=spec.artificial_stress.epsilon if spec.artificial_stress else 0.0,
+        stress_n=spec.artificial_stress.n if spec.artificial_stress else 4.0)
     return Scene(state, table, numerics, names, group_names, region_group, spacing, factors)

@@ -39,7 +39,9 @@ __all__ = [
     "Control",
     "Coupling",
     "Cylinder",
+    "ArtificialStress",
     "DisconnectFactor",
+    "Elastic",
     "ElasticPerfectlyPlastic",
     "EOS",
     "History",
@@ -50,6 +52,7 @@ __all__ = [
     "Probe",
     "Region",
     "Restart",
+    "Ring",
     "RunSpec",
     "Shape",
     "Smoothing",
@@ -179,9 +182,16 @@ class ElasticPerfectlyPlastic(_Model):
     )
 
 
+class Elastic(_Model):
+    """Hypoelastic deviatoric stress that never yields (strength without plasticity)."""
+
+    model: Literal["elastic"] = Field(description="Strength model name.")
+    shear_modulus: PositiveFloat = Field(description="Shear modulus G (pressure units).")
+
+
 EOS = Annotated[Union[LinearUsUp], Field(discriminator="model")]
 """Equation of state, selected by `model`; more models join this union."""
-Strength = Annotated[Union[ElasticPerfectlyPlastic], Field(discriminator="model")]
+Strength = Annotated[Union[ElasticPerfectlyPlastic, Elastic], Field(discriminator="model")]
 """Strength model, selected by `model`; more models join this union."""
 
 
@@ -246,7 +256,22 @@ class Sphere(_Model):
     radius: PositiveFloat = Field(description="Radius (length).")
 
 
-Shape = Annotated[Union[Cylinder, Cone, Box, Sphere], Field(discriminator="type")]
+class Ring(_Model):
+    """Annulus centred at the origin: inner_radius <= r <= outer_radius (2D)."""
+
+    type: Literal["ring"] = Field(description="Shape type.")
+    inner_radius: PositiveFloat = Field(description="Inner radius (length).")
+    outer_radius: PositiveFloat = Field(description="Outer radius (length), above the inner one.")
+
+    @model_validator(mode="after")
+    def _outer_above_inner(self) -> Ring:
+        if not self.outer_radius > self.inner_radius:
+            raise SpecProblems([(("outer_radius",), f"outer radius ({self.outer_radius:g}) must "
+                                 f"be greater than the inner radius ({self.inner_radius:g})")])
+        return self
+
+
+Shape = Annotated[Union[Cylinder, Cone, Box, Sphere, Ring], Field(discriminator="type")]
 """A region's shape, selected by `type`, in its own frame (MODEL.md section 8)."""
 
 
@@ -441,6 +466,17 @@ class Viscosity(_Model):
     )
 
 
+class ArtificialStress(_Model):
+    """Repulsion between particles in tension (Monaghan 2000; Gray, Monaghan & Swift 2001)."""
+
+    epsilon: PositiveFloat = Field(
+        default=0.3, description="Strength of the repulsion (0.3 in Gray et al. 2001)."
+    )
+    n: PositiveFloat = Field(
+        default=4.0, description="Exponent of f_ij = W(r_ij) / W(spacing) (4 in Gray et al.)."
+    )
+
+
 class Control(_Model):
     """When to stop and how to choose the time step (MODEL.md section 7)."""
 
@@ -463,6 +499,27 @@ class Control(_Model):
         default=None,
         description="Time step below which the run is stopped as collapsed; absent means the "
         "solver derives it.",
+    )
+    energy_tolerance: PositiveFloat = Field(
+        default=0.01,
+        description="Relative total-energy error |E(t) - E(0)| / (KE(0) + |IE(0)|) above which "
+        "the run is stopped as unstable.",
+    )
+    min_distance: NonNegativeFloat = Field(
+        default=0.25,
+        description="Distance to the nearest neighbour, in units of the local spacing "
+        "(m / rho)^(1/dim), below which a particle counts as clumped (pairing or tensile "
+        "instability); 0 turns the clumping check off.",
+    )
+    clump_fraction: Fraction = Field(
+        default=0.01,
+        description="Fraction of the particles clumped above which the run is stopped as "
+        "clumping.",
+    )
+    check_every: PositiveInt = Field(
+        default=10,
+        description="Steps between the energy and clumping checks (the other checks run "
+        "every step).",
     )
 
 
@@ -565,14 +622,20 @@ class RunSpec(_Model):
     coupling: Coupling = Field(default=Coupling(), description="Group coupling and failure.")
     particles: Particles = Field(description="Particle count or spacing, and lattice.")
     smoothing: Smoothing = Field(default=Smoothing(), description="Smoothing length.")
-    kernel: Literal["cubic_spline"] = Field(
-        default="cubic_spline", description="SPH kernel (cubic B-spline, support 2h)."
+    kernel: Literal["cubic_spline", "wendland_c2", "wendland_c4"] = Field(
+        default="cubic_spline",
+        description="SPH kernel, support 2h: cubic B-spline, or a Wendland C2 or C4 function "
+        "(no pairing instability at large neighbour counts).",
     )
     density_method: Literal["continuity", "sum_mW"] = Field(
         default="continuity",
         description="Evolve density by the continuity equation or compute it as sum m W.",
     )
     viscosity: Viscosity = Field(default=Viscosity(), description="Artificial viscosity.")
+    artificial_stress: ArtificialStress | None = Field(
+        default=None,
+        description="Artificial stress against the tensile instability; absent means none.",
+    )
     control: Control = Field(description="Stopping and time-step control.")
     output: Output = Field(default=Output(), description="History, probes, snapshots, restarts.")
 

@@ -4,7 +4,8 @@ A study spec (YAML, schema ``schemas/study_spec.schema.json``) names a ``base`` 
 (a path relative to the study file, or an inline mapping) and ``axes``, each a dotted
 ``field`` of the run spec with its ``values`` (or a ``linspace`` / ``logspace``). Axes
 combine as a product; axes sharing a ``zip`` name are zipped (equal lengths) and act as
-one axis of that product.
+one axis of that product. Named ``cases`` (each a base of its own with fields ``set`` on
+it) form one more dimension, ``case``, in front: a study over different scenes.
 
 Every case is the base spec with its fields set, validated by ``parse_spec`` before
 anything runs. Resolution rule: when a case's ``coupling.mode`` is not ``partial``,
@@ -39,7 +40,7 @@ import numpy as np
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from .errors import SpecError, from_validation_error
+from .errors import SpecError, SpecProblems, from_validation_error
 from .loading import load_yaml, parse_spec, read_text
 from .spec import RunSpec
 
@@ -49,6 +50,7 @@ __all__ = [
     "Dimension",
     "Range",
     "Study",
+    "StudyCase",
     "StudyOutcome",
     "StudySpec",
     "case_key",
@@ -137,19 +139,61 @@ class Axis(_Model):
         return [float(v) for v in np.geomspace(r.start, r.stop, r.num)]
 
 
+class StudyCase(_Model):
+    """One named scene of a study: a base run spec and fields set on it."""
+
+    name: str = Field(description="Case name (the `case` coordinate of the dataset).",
+                      pattern=r"^[A-Za-z][A-Za-z0-9_.+-]*$")
+    base: str | dict[str, Any] | None = Field(
+        default=None,
+        description="Its base run spec (a path relative to the study file, or a mapping); "
+        "absent means the study's `base`.",
+    )
+    set: dict[str, Any] = Field(
+        default={}, description="Dotted run-spec fields and the values this case gives them."
+    )
+
+
 class StudySpec(_Model):
-    """A parameter study: a base run spec and the axes swept over it."""
+    """A parameter study: base run specs and the axes swept over them."""
 
     title: str = Field(default="sphstudy study", description="Title of the study and its dataset.")
-    base: str | dict[str, Any] = Field(
+    base: str | dict[str, Any] | None = Field(
+        default=None,
         description="The base run spec: a path to a YAML run spec (relative to the study "
-        "file), or the run spec itself as a mapping."
+        "file), or the run spec itself as a mapping. Needed unless every case names its own.",
     )
-    axes: Annotated[list[Axis], Field(min_length=1)] = Field(
-        description="The swept fields. Axes combine as a product, except those sharing a "
-        "`zip` name, which are zipped. When a case's `coupling.mode` is not `partial`, "
-        "`coupling.factor` is dropped from it (so welded at every factor is one run)."
+    cases: list[StudyCase] = Field(
+        default=[],
+        description="Named scenes, each a base with fields set: the study's `case` "
+        "dimension (different scenes in one study, such as a stability survey).",
     )
+    axes: list[Axis] = Field(
+        default=[],
+        description="The swept fields. Axes combine as a product (with the cases, when "
+        "given), except those sharing a `zip` name, which are zipped. When a case's "
+        "`coupling.mode` is not `partial`, `coupling.factor` is dropped from it (so welded "
+        "at every factor is one run).",
+    )
+
+    @model_validator(mode="after")
+    def _something_to_run(self) -> StudySpec:
+        problems = []
+        if not self.axes and not self.cases:
+            problems.append((("axes",), "give axes, cases or both"))
+        if self.base is None:
+            problems += [(("cases", i, "base"), "needs a base (the study has none)")
+                         for i, c in enumerate(self.cases) if c.base is None]
+            if not self.cases:
+                problems.append((("base",), "Field required"))
+        names: dict[str, int] = {}
+        for i, c in enumerate(self.cases):
+            if c.name in names:
+                problems.append((("cases", i, "name"), f"{c.name!r} is also cases.{names[c.name]}"))
+            names.setdefault(c.name, i)
+        if problems:
+            raise SpecProblems(problems)
+        return self
 
 
 # --- expansion -------------------------------------------------------------------
@@ -337,12 +381,21 @@ def _dimension_names(spec: StudySpec) -> tuple[list[tuple[str, list[int]]], dict
     return dims, coord
 
 
-def expand_study(spec: StudySpec, base: dict[str, Any], source: str | None = None) -> Study:
-    """Every case of `spec` over the `base` run-spec mapping; a `SpecError` lists all problems."""
+def expand_study(spec: StudySpec, base: dict[str, Any] | None, source: str | None = None,
+                 case_bases: list[dict[str, Any]] | None = None) -> Study:
+    """Every case of `spec` over the `base` run-spec mapping (and the bases of its named
+    cases, `case_bases`, one per `spec.cases`); a `SpecError` lists all problems."""
     problems: list[tuple[str, str]] = []
+    case_bases = case_bases or []
+    bases = case_bases or [base]
+    for i, entry in enumerate(spec.cases):
+        for f in entry.set:
+            reason = _check_field_path(f, case_bases[i])
+            if reason:
+                problems.append((f"cases.{i}.set", f"{f}: {reason}"))
     seen_fields: dict[str, int] = {}
     for i, axis in enumerate(spec.axes):
-        reason = _check_field_path(axis.field, base)
+        reason = next(filter(None, (_check_field_path(axis.field, b) for b in bases)), None)
         if reason:
             problems.append((f"axes.{i}.field", f"{axis.field}: {reason}"))
         if axis.field in seen_fields:
@@ -363,15 +416,26 @@ def expand_study(spec: StudySpec, base: dict[str, Any], source: str | None = Non
                       {spec.axes[i].field: spec.axes[i].resolved_values() for i in members},
                       {spec.axes[i].field: coord[spec.axes[i].field] for i in members})
             for name, members in dim_groups]
+    order = [a.field for a in spec.axes]
+    if spec.cases:
+        dims.insert(0, Dimension("case", ["case"], {"case": [c.name for c in spec.cases]},
+                                 {"case": "case"}))
+        order.insert(0, "case")
     cases: list[Case] = []
     case_problems: dict[tuple[str, str], None] = {}
-    order = [a.field for a in spec.axes]
     for index in itertools.product(*(range(d.size) for d in dims)):
         values = {f: d.values[f][k] for d, k in zip(dims, index) for f in d.fields}
         values = {f: values[f] for f in order}
-        data = copy.deepcopy(base)
+        if spec.cases:
+            entry = spec.cases[index[0]]
+            data = copy.deepcopy(case_bases[index[0]])
+            for f, v in entry.set.items():
+                _set(data, f, v)
+        else:
+            data = copy.deepcopy(base)
         for f, v in values.items():
-            _set(data, f, v)
+            if f != "case":
+                _set(data, f, v)
         _resolve(data)
         label = ", ".join(f"{f}={_short(v)}" for f, v in values.items())
         try:
@@ -390,8 +454,26 @@ def expand_study(spec: StudySpec, base: dict[str, Any], source: str | None = Non
     return Study(spec, source, base, dims, cases)
 
 
+def _load_base(ref: str | dict[str, Any], base_dir: str | Path | None, source: str | None,
+               loc: str) -> dict[str, Any]:
+    """A base run-spec mapping from a path (relative to `base_dir`) or a mapping, checked
+    to be a valid spec itself (its own errors name its own file)."""
+    if not isinstance(ref, str):
+        return copy.deepcopy(ref)
+    base_path = Path(base_dir or ".") / ref
+    base_source = str(base_path)
+    base = load_yaml(read_text(base_path, "run spec"), base_source)
+    if not isinstance(base, dict):
+        raise SpecError([(loc, f"{base_source} does not hold a mapping of spec fields")], source)
+    try:
+        parse_spec(_resolve(copy.deepcopy(base)), base_source)
+    except SpecError as exc:
+        raise SpecError([(loc, line) for line in exc.lines()], source) from None
+    return base
+
+
 def parse_study(data: Any, source: str | None = None, base_dir: str | Path | None = None) -> Study:
-    """Validate and expand already-parsed study data; `base_dir` resolves a `base` path."""
+    """Validate and expand already-parsed study data; `base_dir` resolves base paths."""
     if not isinstance(data, dict):
         what = "the file is empty" if data is None else f"got a {type(data).__name__}"
         raise SpecError([("", f"expected a mapping of study fields at top level; {what}")], source)
@@ -399,20 +481,19 @@ def parse_study(data: Any, source: str | None = None, base_dir: str | Path | Non
         spec = StudySpec.model_validate(data)
     except pydantic.ValidationError as exc:
         raise from_validation_error(exc, source, data) from None
-    if isinstance(spec.base, str):
-        base_path = Path(base_dir or ".") / spec.base
-        base_source = str(base_path)
-        base = load_yaml(read_text(base_path, "run spec"), base_source)
-        if not isinstance(base, dict):
-            raise SpecError([("base", f"{base_source} does not hold a mapping of spec fields")],
-                            source)
-        try:  # the base itself must be a valid spec (its own errors name its own file)
-            parse_spec(_resolve(copy.deepcopy(base)), base_source)
-        except SpecError as exc:
-            raise SpecError([("base", line) for line in exc.lines()], source) from None
-    else:
-        base = copy.deepcopy(spec.base)
-    return expand_study(spec, base, source)
+    base = None if spec.base is None else _load_base(spec.base, base_dir, source, "base")
+    loaded: dict[str, dict[str, Any]] = {}  # cases sharing a base file read it once
+    case_bases = []
+    for i, entry in enumerate(spec.cases):
+        if entry.base is None:
+            case_bases.append(copy.deepcopy(base))
+        elif isinstance(entry.base, str):
+            if entry.base not in loaded:
+                loaded[entry.base] = _load_base(entry.base, base_dir, source, f"cases.{i}.base")
+            case_bases.append(copy.deepcopy(loaded[entry.base]))
+        else:
+            case_bases.append(_load_base(entry.base, base_dir, source, f"cases.{i}.base"))
+    return expand_study(spec, base, source, case_bases)
 
 
 def load_study(path: str | Path) -> Study:

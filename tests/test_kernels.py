@@ -1,5 +1,5 @@
-"""Tests of the cubic B-spline kernel (MODEL.md section 2): normalisation, derivative,
-support and continuity.
+"""Tests of the kernels (MODEL.md section 2): the cubic B-spline and the Wendland C2 and
+C4 options: normalisation, derivative, support and continuity.
 
 The kernel is a piecewise cubic in q = r/h with breaks at q = 1 and q = 2, so its moments
 are integrated piece by piece with Gauss-Legendre quadrature; with 16 nodes per piece the
@@ -13,7 +13,8 @@ import math
 import numpy as np
 import pytest
 
-from solver.kernels import SUPPORT, cubic_dw, cubic_w
+from solver.kernels import (CUBIC_SPLINE, SUPPORT, WENDLAND_C2, WENDLAND_C4, cubic_dw, cubic_w,
+                            kernel_dw, kernel_w)
 
 H_VALUES = (0.37, 1.0, 2.5)
 NODES, WEIGHTS = np.polynomial.legendre.leggauss(16)
@@ -127,3 +128,51 @@ def test_scaling_with_h(dim):
         np.testing.assert_allclose(_w(r * h, h, dim), _w(r, 1.0, dim) / h**dim, rtol=1e-13, atol=0)
         np.testing.assert_allclose(_dw(r * h, h, dim), _dw(r, 1.0, dim) / h ** (dim + 1),
                                    rtol=1e-13, atol=0)
+
+
+# --- Wendland kernels ----------------------------------------------------------
+
+WENDLAND = (WENDLAND_C2, WENDLAND_C4)
+
+
+def _kw(code, r, h, dim):
+    return np.array([kernel_w(code, float(ri), h, dim) for ri in np.atleast_1d(r)])
+
+
+def _kdw(code, r, h, dim):
+    return np.array([kernel_dw(code, float(ri), h, dim) for ri in np.atleast_1d(r)])
+
+
+@pytest.mark.parametrize("code", WENDLAND)
+@pytest.mark.parametrize("dim", [1, 2, 3])
+@pytest.mark.parametrize("h", H_VALUES)
+def test_wendland_normalisation(code, dim, h):
+    # one polynomial piece of degree <= 10 (times r^2): 16 Gauss nodes are exact
+    r = h * (NODES + 1.0)
+    measure = {1: 2.0 * np.ones_like(r), 2: 2.0 * math.pi * r, 3: 4.0 * math.pi * r * r}[dim]
+    assert abs(h * np.sum(WEIGHTS * measure * _kw(code, r, h, dim)) - 1.0) < 1e-12
+
+
+@pytest.mark.parametrize("code", WENDLAND)
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_wendland_derivative_support_and_smoothness(code, dim):
+    h = 0.9
+    q = np.linspace(0.01, 1.99, 120)
+    d = 1e-5 * h
+    fd = (_kw(code, q * h + d, h, dim) - _kw(code, q * h - d, h, dim)) / (2.0 * d)
+    dw = _kdw(code, q * h, h, dim)
+    scale = kernel_w(code, 0.0, h, dim) / h
+    np.testing.assert_allclose(dw, fd, rtol=0, atol=1e-8 * scale)
+    assert np.all(dw < 0.0)
+    assert kernel_dw(code, 0.0, h, dim) == 0.0
+    assert np.all(_kw(code, h * np.array([2.0, 2.5, 1e6]), h, dim) == 0.0)
+    # C2 or smoother at the support edge (t = 1 - q/2 = 5e-5): W = O(t^3), dW/dr = O(t^2)
+    assert kernel_w(code, h * (2.0 - 1e-4), h, dim) < 1e-11 * kernel_w(code, 0.0, h, dim)
+    assert abs(kernel_dw(code, h * (2.0 - 1e-4), h, dim)) < 1e-7 * scale
+
+
+@pytest.mark.parametrize("dim", [1, 2])
+def test_cubic_code_is_the_cubic_spline(dim):
+    r = np.linspace(0.0, 2.2, 23)
+    np.testing.assert_array_equal(_kw(CUBIC_SPLINE, r, 0.7, dim), _w(r, 0.7, dim))
+    np.testing.assert_array_equal(_kdw(CUBIC_SPLINE, r, 0.7, dim), _dw(r, 0.7, dim))

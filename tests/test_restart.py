@@ -49,7 +49,9 @@ def _assert_same_result(a: xr.DataTree, b: xr.DataTree) -> None:
     assert checked > 20
     for key in set(a.attrs) | set(b.attrs):
         if key not in WALL_CLOCK_ATTRS:
-            assert np.array_equal(a.attrs[key], b.attrs[key]), key
+            x, y = a.attrs[key], b.attrs[key]
+            nan_ok = isinstance(x, float) or getattr(x, "dtype", None) == float
+            assert np.array_equal(x, y, equal_nan=nan_ok), key
 
 
 class _StopAt:

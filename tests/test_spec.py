@@ -501,7 +501,8 @@ def test_schemas_cover_the_run_spec():
     assert run["additionalProperties"] is False
     assert set(run["required"]) == {"dimension", "materials", "regions", "particles", "control"}
     region_shape = run["$defs"]["Region"]["properties"]["shape"]
-    assert set(region_shape["discriminator"]["mapping"]) == {"cylinder", "cone", "box", "sphere"}
+    assert set(region_shape["discriminator"]["mapping"]) == {"cylinder", "cone", "box", "sphere",
+                                                             "ring"}
     assert "yield" in run["$defs"]["ElasticPerfectlyPlastic"]["properties"]
     assert run["properties"]["regions"]["additionalProperties"] is False
     assert run["$defs"]["Probe"]["properties"]["variables"]["uniqueItems"] is True

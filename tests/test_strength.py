@@ -209,13 +209,16 @@ def _lattice_moment(h_over_dx):
     return -acc
 
 
+NO_REPULSION = (np.zeros((0, 2, 2)), 4.0, 1.0)  # artificial stress off
+
+
 def _sph_gradient(x, v, m, rho, h, grad, work):
     p, csq, sig, dv, drho, de, nn, mumax = work
     cells = neighbours.build_cells(x, SUPPORT * h.max())
     links = (np.zeros(0, np.int64), np.zeros((1, 1)), NO_DAMAGE, False, False, 0)
     stats = np.zeros((0, 1, 4), dtype=np.int32)
     forces.pair_rates(x, v, m, rho, h, p, np.sqrt(csq), sig, True, True, CUBIC_SPLINE, 1.0, 2.0,
-                      0.01, *cells, links, dv, drho, de, grad, nn, mumax, stats)
+                      0.01, *cells, links, NO_REPULSION, dv, drho, de, grad, nn, mumax, stats)
 
 
 def test_rigid_rotation_is_objective():

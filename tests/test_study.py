@@ -147,7 +147,7 @@ def test_inline_base_and_bad_top_level(tmp_path):
     study = parse_study({"base": base_spec(),
                          "axes": [{"field": "coupling.mode", "values": ["welded"]}]})
     assert len(study.cases) == 1
-    with pytest.raises(SpecError, match="axes: Field required"):
+    with pytest.raises(SpecError, match="axes: give axes, cases or both"):
         parse_study({"base": base_spec()}, "s.yaml")
     with pytest.raises(SpecError, match="bogus: Extra inputs"):
         parse_study({"base": base_spec(), "axes": [MODES], "bogus": 1})

@@ -1,0 +1,47 @@
+"""Artificial stress against the tensile instability (Monaghan 2000; Gray, Monaghan &
+Swift 2001).
+
+Where a particle's stress is tensile, a repulsive term ``R_i`` is built in the principal
+frame of ``sigma_i``: ``R'^aa = -epsilon sigma'^aa / rho^2`` for a positive (tensile)
+principal stress, 0 otherwise, then rotated back. The pair loop adds
+``f_ij^n (R_i + R_j)`` to the stress term of the momentum sum, with
+``f_ij = W(r_ij, h_ij) / W(dp, h_ij)`` and ``dp = h_ij / h_inp`` the particle spacing the
+smoothing length implies, and adds the matching work to the energy sum, so total energy
+stays conserved. In 2D plane strain only the in-plane principal stresses enter.
+
+A scene without artificial stress allocates no ``R`` (zero rows) and skips the term.
+"""
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(cache=True, inline="always")
+def _repulsion(sigma, rho2, eps):
+    return -eps * sigma / rho2 if sigma > 0.0 else 0.0
+
+
+@njit(cache=True, parallel=True)
+def artificial_stress(p, S, rho, eps, R):
+    """Fill ``R`` (N, dim, dim) from ``sigma = -P I + S`` (``S`` with zero rows: a fluid)."""
+    n, dim = R.shape[0], R.shape[1]
+    solid = S.shape[0] == n
+    for i in prange(n):
+        rho2 = rho[i] * rho[i]
+        a = -p[i] + (S[i, 0, 0] if solid else 0.0)
+        if dim == 1:
+            R[i, 0, 0] = _repulsion(a, rho2, eps)
+            continue
+        b = S[i, 0, 1] if solid else 0.0
+        c = -p[i] + (S[i, 1, 1] if solid else 0.0)
+        mean = 0.5 * (a + c)
+        half = 0.5 * (a - c)
+        rad = np.sqrt(half * half + b * b)
+        theta = 0.5 * np.arctan2(b, half)  # first principal direction (cos, sin)
+        co, si = np.cos(theta), np.sin(theta)
+        r1 = _repulsion(mean + rad, rho2, eps)
+        r2 = _repulsion(mean - rad, rho2, eps)
+        R[i, 0, 0] = r1 * co * co + r2 * si * si
+        R[i, 1, 1] = r1 * si * si + r2 * co * co
+        R[i, 0, 1] = (r1 - r2) * co * si
+        R[i, 1, 0] = R[i, 0, 1]
