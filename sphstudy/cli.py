@@ -228,14 +228,20 @@ def study(
 
 @app.command()
 def report(directory: Path = typer.Argument(..., help="Study directory (holding study.nc).")):
-    """Print a table of a study's cases and write its figures (PNG) into the directory."""
+    """Print a study's cases (and, for a verification study, its convergence orders and
+    error per run time) and write its figures (PNG) into the directory."""
     from .collect import open_study, study_path
+    from .convergence import convergence_table
     from .report import case_table, write_report
 
     if not study_path(directory).is_file():
         err.print(Text.assemble(("error", "red"), f": {study_path(directory)}: file not found"))
         raise typer.Exit(EXIT_SPEC)
     ds = open_study(directory)
-    Console(width=200).print(case_table(ds))
+    console = Console(width=200)
+    console.print(case_table(ds))
+    table = convergence_table(ds)
+    if table is not None:
+        console.print(table)
     for path in write_report(ds, directory):
         typer.echo(str(path))

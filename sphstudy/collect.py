@@ -11,7 +11,9 @@ values after a case's own end time (its last sample) are NaN. Probe series are n
 ``probe_<name>_<variable>``.
 
 Per-case scalars: ``status`` (completed, unstable, failed or missing), ``reason``,
-``case_key``, ``wall_time``, ``steps``, ``particle_steps_per_second``, ``end_time``, and
+``case_key``, ``wall_time``, ``steps``, ``particle_steps_per_second``, ``end_time``, the
+stability classification and measures and any verification errors
+(``study.CASE_MEASURES``: ``classification``, ``error_l1``, ...), and
 ``final_<v>`` for ``v`` in interface_gap, com_separation and interface_coupled_fraction
 (per group_pair, at the case's last sample). Cases with the same key share their values.
 Numbers of a case without a result (failed) are NaN. The history's own ``wall_time``
@@ -30,7 +32,7 @@ import xarray as xr
 
 from . import __version__
 from .output import write_atomic
-from .study import Study, case_outcome, case_path
+from .study import CASE_MEASURES, Study, case_outcome, case_path
 
 __all__ = ["FINAL_VARIABLES", "RESAMPLE_POINTS", "RESAMPLING", "SCALARS", "collect_study", "open_study",
            "study_path", "write_study_dataset"]
@@ -194,6 +196,18 @@ def collect_study(study: Study, directory: str | Path, command: list[str] | None
            {"units": "1/s", "long_name": "particles times steps per wall-clock second"})
     scalar("end_time", [number(i, "end_time") for i in info],
            {**time_attrs, "long_name": "simulated time at the end of the case"})
+    for name, long_name in CASE_MEASURES.items():
+        present = [i[name] for i in info if name in i]
+        if not present:
+            continue
+        attrs = {"long_name": long_name}
+        if name == "detected_time":
+            attrs.update(time_attrs, long_name=long_name)
+        if isinstance(present[0], str):  # a case without a result: its status (failed, ...)
+            scalar(name, [str(i.get(name, "" if name != "classification" else i["status"]))
+                          for i in info], attrs, str)
+        else:
+            scalar(name, [number(i, name) for i in info], attrs)
 
     attrs = {
         "Conventions": CONVENTIONS,

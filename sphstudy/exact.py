@@ -1,12 +1,17 @@
 """Exact references the verification compares against (MODEL.md section 10).
 
-Planar impact of two linear Us-Up Hugoniots (the impedance match) and the elastic
-precursor of an elastic-perfectly-plastic solid in uniaxial strain.
+Planar impact of two linear Us-Up Hugoniots (the impedance match), the elastic
+precursor of an elastic-perfectly-plastic solid in uniaxial strain, and the full wave
+structure (elastic precursor, plastic shock; or one elastic shock) of a symmetric impact
+from the exact jump conditions, with the exact profiles these give at any time.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
+
+from solver.eos import ETA_LIMIT, linear_us_up
+from solver.materials import C0, RHO0, S, SHEAR, YIELD
 
 
 @dataclass(frozen=True)
@@ -59,3 +64,137 @@ def longitudinal_speed(rho0, c0, shear_modulus):
 def hugoniot_elastic_limit(rho0, c0, shear_modulus, yield_stress):
     """Longitudinal stress at yield in uniaxial strain, ``(K + 4G/3) Y / (2G)``."""
     return (rho0 * c0**2 + 4.0 * shear_modulus / 3.0) * yield_stress / (2.0 * shear_modulus)
+
+
+@dataclass(frozen=True)
+class Wave:
+    """A steady wave running into a body at rest: its lab speed and the state behind it
+    (particle velocity, longitudinal compressive stress ``-sigma_xx``, density, energy)."""
+
+    speed: float
+    u: float
+    stress: float
+    rho: float
+    e: float
+
+
+def _stress(row, rho, e):
+    """``-sigma_xx`` of a material row in uniaxial-strain compression from rest.
+
+    ``P`` is the solver's own EOS (MODEL.md section 3; the definition, not a numerical
+    method); the deviator is the Jaumann rate integrated in uniaxial strain,
+    ``-S_xx = (4G/3) ln(rho / rho0)``, held at ``2Y/3`` once yielded.
+    """
+    p = linear_us_up(rho, e, row)[0]
+    return p + min(4.0 * row[SHEAR] / 3.0 * np.log(rho / row[RHO0]), 2.0 * row[YIELD] / 3.0)
+
+
+def _jump(row, ahead, rho):
+    """The Rankine-Hugoniot jump from state ``ahead`` to density ``rho`` (a Wave), or None
+    beyond the jump's own compression limit.
+
+    Energy ``e - e_a = (Sigma_a + Sigma) (1/rho_a - 1/rho) / 2`` with Sigma linear in e
+    (the Mie-Grueneisen form) is solved exactly; then ``u - u_a = sqrt((Sigma - Sigma_a)
+    (1/rho_a - 1/rho))`` and mass conservation gives the speed.
+    """
+    dv = 1.0 / ahead.rho - 1.0 / rho
+    a = _stress(row, rho, 0.0)
+    b = _stress(row, rho, 1.0) - a
+    denominator = 1.0 - 0.5 * b * dv
+    if denominator <= 0.0:
+        return None
+    e = (ahead.e + 0.5 * (ahead.stress + a) * dv) / denominator
+    stress = a + b * e
+    if stress <= ahead.stress:
+        return None
+    u = ahead.u + np.sqrt((stress - ahead.stress) * dv)
+    speed = (rho * u - ahead.rho * ahead.u) / (rho - ahead.rho)
+    return Wave(speed, u, stress, rho, e)
+
+
+def _to_velocity(row, ahead, u, hi):
+    """The jump from ``ahead`` whose particle velocity is ``u``: bracketed on a geometric
+    grid of densities up to ``hi``, then bisected."""
+    grid = ahead.rho * (hi / ahead.rho) ** np.linspace(0.0, 1.0, 2001)[1:]
+    lo = ahead.rho
+    for rho in grid:
+        w = _jump(row, ahead, rho)
+        if w is None:
+            break
+        if w.u >= u:
+            hi = rho
+            break
+        lo = rho
+    else:
+        raise ValueError(f"no jump reaches particle velocity {u:g} below density {hi:g}")
+    if w is None:
+        raise ValueError(f"particle velocity {u:g} is beyond the jump's compression limit")
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if _jump(row, ahead, mid).u < u:
+            lo = mid
+        else:
+            hi = mid
+    return _jump(row, ahead, 0.5 * (lo + hi))
+
+
+def symmetric_impact(row, velocity):
+    """Waves into the target when a flyer of the same material hits it at ``velocity``.
+
+    By symmetry the interface moves at ``V/2``. With strength, an elastic precursor takes
+    the target to yield (density ``rho0 exp(Y / 2G)``) and a plastic shock brings it to
+    ``V/2``, unless ``V/2`` is reached elastically (one elastic shock). Returns the waves,
+    fastest first. The linear ``sigma_HEL = (K + 4G/3) Y / (2G)`` of MODEL.md section 10
+    is this precursor's stress to first order in ``Y / 2G``.
+    """
+    rest = Wave(0.0, 0.0, 0.0, row[RHO0], 0.0)
+    target = 0.5 * velocity
+    hi = row[RHO0] / (1.0 - ETA_LIMIT / row[S]) if row[S] > 0.0 else 10.0 * row[RHO0]
+    waves = []
+    ahead = rest
+    if row[SHEAR] > 0.0 and np.isfinite(row[YIELD]):
+        yielded = _jump(row, rest, row[RHO0] * np.exp(row[YIELD] / (2.0 * row[SHEAR])))
+        if yielded.u < target:
+            waves.append(yielded)
+            ahead = yielded
+    waves.append(_to_velocity(row, ahead, target, hi))
+    return waves
+
+
+def mirror(waves, velocity):
+    """The waves into a flyer moving at ``velocity``, from those into a target at rest."""
+    return [Wave(velocity - w.speed, velocity - w.u, w.stress, w.rho, w.e) for w in waves]
+
+
+def hydro_impact(flyer_row, target_row, velocity):
+    """(target waves, flyer waves) of a hydrodynamic planar impact: one shock each."""
+    hf = Hugoniot(flyer_row[RHO0], flyer_row[C0], flyer_row[S])
+    ht = Hugoniot(target_row[RHO0], target_row[C0], target_row[S])
+    st = impedance_match(hf, ht, velocity)
+    eta_t = st.u / st.shock_speed_target
+    eta_f = (velocity - st.u) / st.shock_speed_flyer
+    rho_t = target_row[RHO0] / (1.0 - eta_t)
+    rho_f = flyer_row[RHO0] / (1.0 - eta_f)
+    target = Wave(st.shock_speed_target, st.u, st.pressure, rho_t,
+                  st.pressure * eta_t / (2.0 * target_row[RHO0]))
+    flyer = Wave(velocity - st.shock_speed_flyer, st.u, st.pressure, rho_f,
+                 st.pressure * eta_f / (2.0 * flyer_row[RHO0]))
+    return [target], [flyer]
+
+
+def planar_fields(x, t, velocity, target_waves, flyer_waves):
+    """Exact particle velocity and ``-sigma_xx`` at lab positions ``x`` (interface at 0 at
+    t = 0, flyer on the left moving at ``velocity``, target at rest)."""
+    x = np.asarray(x, dtype=float)
+    u = np.where(x > 0.0, 0.0, velocity)
+    stress = np.zeros_like(x)
+    interface = target_waves[-1].u * t
+    right = x >= interface
+    for w in target_waves:  # fastest first: slower waves overwrite behind them
+        behind = right & (x < w.speed * t)
+        u[behind], stress[behind] = w.u, w.stress
+    left = ~right
+    for w in flyer_waves:  # fastest into the flyer (most negative lab speed) first
+        behind = left & (x > w.speed * t)
+        u[behind], stress[behind] = w.u, w.stress
+    return u, stress

@@ -5,7 +5,11 @@
 * :func:`plot_metrics` -- final interface metrics against the factor axis, one line per
   mode (only when the study has a ``factor`` dimension).
 * :func:`plot_curves` -- history and probe series against time, every case overlaid.
-* :func:`write_report` -- both kinds of figure into the study directory.
+* :func:`plot_error_vs_time` -- a verification study's errors against wall time, log-log,
+  one line per method option, with the fitted orders (``convergence.py``).
+* :func:`plot_stability_map` -- a stability study's cases against the criteria of
+  ``stability.CRITERIA``: the failed one, and the measured values.
+* :func:`write_report` -- every figure that applies into the study directory.
 
 Figures are :class:`matplotlib.figure.Figure` objects on an Agg canvas, never pyplot.
 """
@@ -23,11 +27,16 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from rich.table import Table
 
-__all__ = ["CURVES", "METRICS", "case_table", "plot_curves", "plot_metrics", "study_axes",
-           "write_report"]
+from .convergence import convergence_lines
+from .stability import CRITERIA
+
+__all__ = ["CURVES", "METRICS", "case_table", "plot_curves", "plot_error_vs_time",
+           "plot_metrics", "plot_stability_map", "study_axes", "write_report"]
 
 #: Final-time variables drawn against the factor.
 METRICS = ("final_interface_gap", "final_com_separation", "final_interface_coupled_fraction")
+#: Per-case measures shown in the case table when the dataset has them.
+TABLE_MEASURES = ("error_l1", "error_plateau", "max_energy_error", "closest_pair")
 #: History variables drawn against time for every case.
 CURVES = ("interface_gap", "com_separation", "interface_coupled_fraction")
 
@@ -63,8 +72,10 @@ def _fmt(value: Any) -> str:
 
 
 def case_table(ds: xr.Dataset) -> Table:
-    """One row per case: axis values, status, wall time, steps, final gap and coupled fraction."""
+    """One row per case: axis values, status, wall time, steps, the measures of
+    :data:`TABLE_MEASURES` it has, final gap and coupled fraction, key and reason."""
     table = Table(title=ds.attrs.get("title", "study"))
+    extra = [m for m in TABLE_MEASURES if m in ds]
     labels = None
     rows = []
     for parts, case in _cases(ds):
@@ -75,14 +86,15 @@ def case_table(ds: xr.Dataset) -> Table:
                 if "final_interface_coupled_fraction" in case else np.nan)
         status = str(case["status"].values.item())
         style = {"completed": "green", "unstable": "yellow"}.get(status, "red")
+        errors = [_fmt(float(case[m])) for m in extra]
         rows.append([*(_fmt(v) for v in parts.values()), f"[{style}]{status}[/]",
-                     _fmt(float(case["wall_time"])), _fmt(float(case["steps"])), _fmt(gap),
-                     _fmt(frac), str(case["case_key"].values.item()),
+                     _fmt(float(case["wall_time"])), _fmt(float(case["steps"])), *errors,
+                     _fmt(gap), _fmt(frac), str(case["case_key"].values.item()),
                      str(case["reason"].values.item())])
     for name in labels or []:
         table.add_column(name)
-    for name in ("status", "wall time (s)", "steps", "final gap", "coupled fraction", "key",
-                 "reason"):
+    for name in ("status", "wall time (s)", "steps", *extra, "final gap", "coupled fraction",
+                 "key", "reason"):
         table.add_column(name, justify="right" if name not in ("status", "key", "reason") else "left")
     for row in rows:
         table.add_row(*row)
@@ -159,15 +171,85 @@ def plot_curves(ds: xr.Dataset, name: str) -> Figure | None:
     return fig
 
 
+def plot_error_vs_time(ds: xr.Dataset) -> Figure | None:
+    """Each error measure against wall time (log-log), one line per method option, its
+    points labelled by spacing; None when the dataset is not a verification study."""
+    lines = convergence_lines(ds)
+    if not lines:
+        return None
+    measures = list(lines[0].errors)
+    fig = _new_figure(figsize=(6.0 * len(measures), 4.6), layout="constrained")
+    axes = fig.subplots(1, len(measures), squeeze=False)[0]
+    for ax, m in zip(axes, measures):
+        for line in lines:
+            ok = np.isfinite(line.errors[m]) & (line.errors[m] > 0)
+            if not ok.any():
+                continue
+            label = f"{line.label}: p = {line.order[m]:.2f}, q = {line.cost[m]:.2f}"
+            ax.loglog(line.wall_time[ok], line.errors[m][ok], marker="o", lw=1.2, label=label)
+        ax.set_xlabel("wall time [s]")
+        ax.set_ylabel(m)
+        ax.set_title(textwrap.fill(ds[m].attrs.get("long_name", m), 60), fontsize=8)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=6)
+    fig.suptitle(f"{ds.attrs.get('title', 'study')}: error against run time "
+                 "(p: order in spacing, q: error ~ time^-q)", fontsize=9)
+    return fig
+
+
+#: Measured value shown in a stability-map cell, per criterion: (variable, format).
+_MAP_VALUES = {"energy": ("max_energy_error", ".1e"), "clumping": ("max_clumped_fraction", ".3f"),
+               "eos_singularity": ("eos_limited", ".0f")}
+
+
+def plot_stability_map(ds: xr.Dataset) -> Figure | None:
+    """Cases (rows) against the stability criteria (columns): red where the case failed
+    that criterion (with the time detected), green where it did not; the energy error,
+    clumped fraction and EOS-limited count are written in their cells. None when the
+    dataset has no classification."""
+    if "classification" not in ds or "unstable_criterion" not in ds:
+        return None
+    rows = []
+    for parts, case in _cases(ds):
+        label = ", ".join(str(v) for v in parts.values())
+        rows.append((label, case))
+    fig = _new_figure(figsize=(1.6 * len(CRITERIA) + 3.0, 0.42 * len(rows) + 1.6),
+                      layout="constrained")
+    ax = fig.subplots()
+    colours = np.zeros((len(rows), len(CRITERIA), 3))
+    for r, (label, case) in enumerate(rows):
+        failed = str(case["unstable_criterion"].values.item())
+        status = str(case["status"].values.item())
+        for c, criterion in enumerate(CRITERIA):
+            bad = failed == criterion
+            colours[r, c] = (0.85, 0.3, 0.3) if bad else (
+                (0.55, 0.8, 0.55) if status in ("completed", "unstable") else (0.8, 0.8, 0.8))
+            text = ""
+            if criterion in _MAP_VALUES and _MAP_VALUES[criterion][0] in case:
+                name, spec = _MAP_VALUES[criterion]
+                value = float(case[name])
+                text = format(value, spec) if np.isfinite(value) else ""
+            if bad and "detected_time" in case:
+                text += f"\nt={float(case['detected_time']):.3g}"
+            ax.text(c, r, text.strip(), ha="center", va="center", fontsize=6)
+    ax.imshow(colours, aspect="auto")
+    ax.set_xticks(range(len(CRITERIA)), CRITERIA, rotation=30, ha="right", fontsize=7)
+    ax.set_yticks(range(len(rows)), [label for label, _ in rows], fontsize=7)
+    ax.set_title(f"{ds.attrs.get('title', 'study')}: stability map (red: failed)", fontsize=9)
+    return fig
+
+
 def write_report(ds: xr.Dataset, directory: str | Path) -> list[Path]:
-    """Write the metric and curve PNGs into `directory`; return their paths."""
+    """Write every figure that applies (PNG) into `directory`; return their paths."""
     directory = Path(directory)
     written = []
-    fig = plot_metrics(ds)
-    if fig is not None:
-        path = directory / "metrics_vs_factor.png"
-        fig.savefig(path, dpi=120)
-        written.append(path)
+    for name, fig in (("metrics_vs_factor", plot_metrics(ds)),
+                      ("error_vs_time", plot_error_vs_time(ds)),
+                      ("stability_map", plot_stability_map(ds))):
+        if fig is not None:
+            path = directory / f"{name}.png"
+            fig.savefig(path, dpi=120)
+            written.append(path)
     probes = [n for n in ds.data_vars if n.startswith("probe_")]
     for name in (*CURVES, *probes):
         fig = plot_curves(ds, name)

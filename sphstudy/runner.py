@@ -19,6 +19,7 @@ import numpy as np
 
 from solver.simulation import Simulation, State
 
+from . import verification
 from .errors import SpecError
 from .output import build_tree, write_atomic
 from .recorders import Recorders
@@ -163,6 +164,9 @@ def run(spec, output=None, *, resume=False, overwrite=False, progress=None, comm
         **monitor.summary(sim),
         "command": command,
     }
+    if spec.verification is not None:
+        summary.update(verification.errors(spec, scene, s) if summary["status"] == "completed"
+                       else dict.fromkeys(verification.MEASURES, np.nan))
     tree = build_tree(spec, scene, recorders, summary)
     if output is not None:
         write_atomic(tree, output)

@@ -59,7 +59,8 @@ def _spacing(spec, placed):
     return (total / spec.particles.nparticles) ** (1.0 / dim)
 
 
-def _row(spec, region):
+def material_table_row(spec, region):
+    """The solver's material-table row of a region (EOS, then strength parameters)."""
     eos = spec.materials.eos[region.eos]
     kw = dict(rho0=eos.solid_density, c0=eos.c0, s=eos.s, gamma0=eos.gamma0,
               gamma1=eos.gamma1, pmin=eos.pmin)
@@ -94,8 +95,11 @@ def build_scene(spec: RunSpec) -> Scene:
                   "or use more particles") for n, c in zip(names, counts) if c == 0]
     if problems:
         raise SpecError(problems)
+    if spec.particles.jitter:  # after the fill: jitter moves particles, not region membership
+        rng = np.random.default_rng(spec.particles.seed)
+        points = points + spec.particles.jitter * spacing * (rng.random(points.shape) - 0.5)
 
-    table = np.array([_row(spec, r) for r in regions])
+    table = np.array([material_table_row(spec, r) for r in regions])
     density = np.array([r.density for r in regions])[owner]
     velocity = np.array([geometry.rotate_velocity(r.velocity, p.transforms, dim)
                          for r, p in zip(regions, placed)])[owner]

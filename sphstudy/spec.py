@@ -60,6 +60,7 @@ __all__ = [
     "Strength",
     "Transform",
     "Variable",
+    "Verification",
     "Viscosity",
 ]
 
@@ -117,6 +118,7 @@ NonPositiveFloat = Annotated[float, _FINITE, Field(le=0), _NOT_BOOL]
 Fraction = Annotated[float, _FINITE, Field(gt=0, le=1), _NOT_BOOL]
 Int = Annotated[int, _NOT_BOOL]
 PositiveInt = Annotated[int, Field(gt=0), _NOT_BOOL]
+NonNegativeInt = Annotated[int, Field(ge=0), _NOT_BOOL]
 
 Vector = Annotated[list[Real], Field(min_length=1, max_length=3), AfterValidator(_pad_to_3d)]
 """1 to 3 numbers (x, y, z); missing trailing components are 0, stored as 3."""
@@ -418,6 +420,13 @@ class Particles(_Model):
     lattice: Literal["square"] = Field(
         default="square", description="Lattice shared by all regions."
     )
+    jitter: Annotated[float, _FINITE, Field(ge=0, lt=1), _NOT_BOOL] = Field(
+        default=0.0,
+        description="Random displacement of every particle from its lattice point, uniform "
+        "in a cube of this side in units of the spacing (0: a perfect lattice). Seeds the "
+        "instabilities a perfect lattice hides.",
+    )
+    seed: NonNegativeInt = Field(default=0, description="Random seed of the jitter.")
 
     @field_validator("nparticles")
     @classmethod
@@ -477,6 +486,18 @@ class ArtificialStress(_Model):
     )
 
 
+class Verification(_Model):
+    """An exact reference the run is compared with at its end (``sphstudy.verification``)."""
+
+    reference: Literal["planar_impact"] = Field(
+        description="`planar_impact`: a flyer box moving along +x onto a target box at rest "
+        "that it touches; hydrodynamic (impedance match) or, with strength, a flyer and "
+        "target of the same material (elastic precursor and plastic shock)."
+    )
+    flyer: str = Field(default="flyer", description="Name of the flyer region.")
+    target: str = Field(default="target", description="Name of the target region.")
+
+
 class Control(_Model):
     """When to stop and how to choose the time step (MODEL.md section 7)."""
 
@@ -502,8 +523,8 @@ class Control(_Model):
     )
     energy_tolerance: PositiveFloat = Field(
         default=0.01,
-        description="Relative total-energy error |E(t) - E(0)| / (KE(0) + |IE(0)|) above which "
-        "the run is stopped as unstable.",
+        description="Total-energy error |E(t) - E(0)|, relative to the largest kinetic plus "
+        "|internal| energy seen so far, above which the run is stopped as unstable.",
     )
     min_distance: NonNegativeFloat = Field(
         default=0.25,
@@ -638,6 +659,9 @@ class RunSpec(_Model):
     )
     control: Control = Field(description="Stopping and time-step control.")
     output: Output = Field(default=Output(), description="History, probes, snapshots, restarts.")
+    verification: Verification | None = Field(
+        default=None, description="Exact reference and error measures; absent means none."
+    )
 
     @field_validator("dimension")
     @classmethod
@@ -800,10 +824,47 @@ def _check_coupling(spec: RunSpec) -> Iterator[Problem]:
             pairs[pair] = index
 
 
+def _check_verification(spec: RunSpec) -> Iterator[Problem]:
+    ver = spec.verification
+    if ver is None:
+        return
+    at = ("verification",)
+    regions = {}
+    for role in ("flyer", "target"):
+        name = getattr(ver, role)
+        region = spec.regions.get(name)
+        if region is None:
+            yield (*at, role), _unknown("region", name, spec.regions)
+        elif not isinstance(region.shape, Box) or region.transforms:
+            yield (*at, role), f"region {name!r} must be a box without transforms"
+        else:
+            regions[role] = region
+    if len(regions) < 2:
+        return
+    flyer, target = regions["flyer"], regions["target"]
+    if any(flyer.velocity[1:]) or not flyer.velocity[0] > 0:
+        yield (*at, "flyer"), "the flyer must move along +x only"
+    if any(target.velocity):
+        yield (*at, "target"), "the target must be at rest"
+    if flyer.shape.upper[0] != target.shape.lower[0]:
+        yield (*at,), (f"the flyer's upper x ({flyer.shape.upper[0]:g}) must equal the "
+                       f"target's lower x ({target.shape.lower[0]:g}): they must touch")
+    for role, region in regions.items():
+        if region.density != spec.materials.eos[region.eos].solid_density:
+            yield (*at, role), (f"region {getattr(ver, role)!r} must start at its eos's solid "
+                                "density (the exact reference starts from rest at rho0)")
+    if (flyer.strength or target.strength) and (
+            flyer.strength != target.strength or flyer.eos != target.eos
+            or flyer.density != target.density):
+        yield (*at,), ("with strength, the exact reference is the symmetric impact: the "
+                       "flyer and target need the same eos, strength and density")
+
+
 _SPEC_CHECKS: tuple[Callable[[RunSpec], Iterator[Problem]], ...] = (
     _check_material_names,
     _check_groups,
     _check_dimension,
     _check_output_variables,
     _check_coupling,
+    _check_verification,
 )

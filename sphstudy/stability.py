@@ -5,7 +5,8 @@ collapse (``Simulation._check``, every step). This module adds, between steps:
 
 * ``eos_singularity`` -- the EOS had to hold eta below the Hugoniot singularity
   ``s eta = 1`` (every step; MODEL.md section 3);
-* ``energy`` -- ``|E(t) - E(0)| / (KE(0) + |IE(0)|)`` above ``control.energy_tolerance``;
+* ``energy`` -- ``|E(t) - E(0)|`` over the largest ``KE + |IE|`` seen so far (the energy
+  in play: a body released from rest starts with none) above ``control.energy_tolerance``;
 * ``clumping`` -- more than ``control.clump_fraction`` of the particles have a neighbour
   nearer than ``control.min_distance`` local spacings (``(m / rho)^(1/dim)``): the mark
   of the pairing and tensile instabilities. A fraction, not the single closest pair,
@@ -25,8 +26,9 @@ from solver.diagnostics import closest_pair_fraction
 CRITERIA = ("non_finite", "runaway", "dt_collapse", "eos_singularity", "energy", "clumping")
 
 
-def _energy(s):
-    return float(np.sum(s.m * (0.5 * np.sum(s.v * s.v, axis=1) + s.e)))
+def _energies(s):
+    """Kinetic and internal energy."""
+    return float(np.sum(0.5 * s.m * np.sum(s.v * s.v, axis=1))), float(np.sum(s.m * s.e))
 
 
 class StabilityMonitor:
@@ -37,9 +39,9 @@ class StabilityMonitor:
         self.energy_tolerance = control.energy_tolerance
         self.min_distance = control.min_distance
         self.every = control.check_every
-        self.energy0 = _energy(s)
-        ke = float(np.sum(0.5 * s.m * np.sum(s.v * s.v, axis=1)))
-        self.scale = ke + abs(self.energy0 - ke)
+        ke, ie = _energies(s)
+        self.energy0 = ke + ie
+        self.scale = ke + abs(ie)  # grows to the largest KE + |IE| seen
         self.max_energy_error = 0.0
         self.clump_fraction = control.clump_fraction
         self.closest = np.inf  # smallest closest-pair distance seen, in local spacings
@@ -54,8 +56,9 @@ class StabilityMonitor:
                                         f"({s.eos_limited} particle evaluations)")
         if not (force or s.step % self.every == 0):
             return
-        scale = self.scale if self.scale > 0.0 else max(abs(_energy(s)), 1e-300)
-        error = abs(_energy(s) - self.energy0) / scale
+        ke, ie = _energies(s)
+        self.scale = max(self.scale, ke + abs(ie))
+        error = abs(ke + ie - self.energy0) / self.scale if self.scale > 0.0 else 0.0
         self.max_energy_error = max(self.max_energy_error, error)
         if error > self.energy_tolerance:
             sim.stop("energy", f"energy error {error:.3g} > tolerance {self.energy_tolerance:g}")

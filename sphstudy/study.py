@@ -43,6 +43,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from .errors import SpecError, SpecProblems, from_validation_error
 from .loading import load_yaml, parse_spec, read_text
 from .spec import RunSpec
+from .verification import MEASURES as VERIFICATION_MEASURES
 
 __all__ = [
     "Axis",
@@ -65,6 +66,19 @@ __all__ = [
     "run_case",
     "run_study",
 ]
+
+#: Result attributes beyond the status that a study collects per case, with their long
+#: names (the stability classification and measures, and verification errors).
+CASE_MEASURES = {
+    "classification": "stable, or unstable: the reason, step and time it was detected",
+    "unstable_criterion": "the stability criterion that failed (empty when stable)",
+    "detected_time": "simulated time at which the failed criterion was detected",
+    "max_energy_error": "largest relative total-energy error seen",
+    "closest_pair": "closest particle pair seen, in local particle spacings",
+    "max_clumped_fraction": "largest fraction of particles seen in a clumped pair",
+    "eos_limited": "particle evaluations where the EOS held eta below s eta = 1",
+    **VERIFICATION_MEASURES,
+}
 
 #: Longest list of problems printed for failing cases (the rest are counted).
 MAX_CASE_PROBLEMS = 40
@@ -534,6 +548,7 @@ def read_case_status(path: str | Path) -> dict[str, Any] | None:
         return None
     out = {k: attrs.get(k) for k in ("status", "reason", "steps", "wall_time",
                                      "particle_steps_per_second", "end_time")}
+    out.update({k: attrs[k] for k in CASE_MEASURES if k in attrs})
     out["status"] = str(out["status"])
     return out
 

@@ -11,7 +11,7 @@ materials:
     al_6061_t6: {model: elastic_perfectly_plastic, shear_modulus: 2.76e+11, yield: 2.9e+9}
 regions:
   flyer:
-    shape: {type: box, lower: [-2.0], upper: [0.0]}
+    shape: {type: box, lower: [-3.0], upper: [0.0]}
     density: 2.703
     velocity: [1.0e+5]
     eos: al
@@ -23,7 +23,8 @@ regions:
     strength: al_6061_t6
 particles: {spacing: 0.005}
 smoothing: {h_inp: 1.5, h_vary: true}
-control: {max_time: 3.0e-6}
+control: {max_time: 3.5e-6}
 output:
   history: {interval: 1.0e-8}
   snapshots: {interval: 5.0e-7, variables: [pressure, density, stressd, sqrt_J2]}
+verification: {reference: planar_impact, flyer: flyer, target: target}

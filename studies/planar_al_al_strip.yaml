@@ -28,3 +28,4 @@ control: {max_time: 6.0e-7}
 output:
   history: {interval: 1.0e-8}
   snapshots: {interval: 2.0e-7, variables: [pressure, stressd, sqrt_J2]}
+verification: {reference: planar_impact, flyer: flyer, target: target}

@@ -25,3 +25,4 @@ control: {max_time: 3.0e-6}
 output:
   history: {interval: 1.0e-8}
   snapshots: {interval: 5.0e-7, variables: [pressure, density]}
+verification: {reference: planar_impact, flyer: flyer, target: target}

@@ -1,0 +1,103 @@
+"""Error against resolution and run time, from a verification study's dataset.
+
+A verification study sweeps ``particles.spacing`` (the ``spacing`` dimension) and any
+method options (kernel, viscosity, h, or named cases); every case records the error
+measures of ``verification.MEASURES`` and its wall time. For each combination of the
+other dimensions (a *line*) this module fits, by least squares in log-log over the
+cases with a finite positive error:
+
+* the observed convergence order ``p``: ``error ~ spacing^p``;
+* the cost exponent ``q``: ``error ~ wall_time^-q``, and from the same fit the error
+  reached in one second of run time, ``error(1 s)``.
+
+Nothing is recomputed: the dataset alone is enough.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import xarray as xr
+from rich.table import Table
+
+from .verification import MEASURES
+
+__all__ = ["RESOLUTION", "Line", "convergence_lines", "convergence_table", "fit_power"]
+
+#: The study dimension that holds the resolution.
+RESOLUTION = "spacing"
+
+
+@dataclass
+class Line:
+    """One method option's cases along the resolution, with its fits per measure."""
+
+    label: str
+    spacing: np.ndarray
+    wall_time: np.ndarray
+    errors: dict[str, np.ndarray]
+    order: dict[str, float]  # p of error ~ spacing^p
+    cost: dict[str, float]  # q of error ~ wall_time^-q
+    at_one_second: dict[str, float]  # fitted error at 1 s of wall time
+
+
+def fit_power(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    """(slope, intercept) of log y against log x over finite positive pairs (NaN when
+    fewer than two)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    ok = np.isfinite(x) & np.isfinite(y) & (x > 0) & (y > 0)
+    if ok.sum() < 2:
+        return np.nan, np.nan
+    slope, intercept = np.polyfit(np.log(x[ok]), np.log(y[ok]), 1)
+    return float(slope), float(intercept)
+
+
+def convergence_lines(ds: xr.Dataset) -> list[Line]:
+    """Every line of a verification dataset; empty when it has no errors or no spacing."""
+    measures = [m for m in MEASURES if m in ds]
+    if not measures or RESOLUTION not in ds["status"].dims:
+        return []
+    others = [d for d in ds["status"].dims if d != RESOLUTION]
+    cases = ds[["wall_time", *measures]]
+    stacked = cases.stack(line=others) if others else cases.expand_dims(line=[0])
+    spacing = np.asarray(ds[RESOLUTION].values, float)
+    lines = []
+    for k in range(stacked.sizes["line"]):
+        one = stacked.isel(line=k).transpose(RESOLUTION)
+        label = ", ".join(f"{d}={one[d].values.item()}" for d in others) or "all"
+        wall = np.asarray(one["wall_time"].values, float)
+        errors = {m: np.asarray(one[m].values, float) for m in measures}
+        order, cost, one_s = {}, {}, {}
+        for m, e in errors.items():
+            order[m] = fit_power(spacing, e)[0]
+            slope, intercept = fit_power(wall, e)
+            cost[m] = -slope
+            one_s[m] = float(np.exp(intercept)) if np.isfinite(intercept) else np.nan
+        lines.append(Line(label, spacing, wall, errors, order, cost, one_s))
+    return lines
+
+
+def _fmt(value: Any, spec: str = ".3g") -> str:
+    return "—" if not np.isfinite(value) else format(value, spec)
+
+
+def convergence_table(ds: xr.Dataset) -> Table | None:
+    """Per line and measure: order p, cost exponent q, error at 1 s, finest error and its
+    wall time. None when the dataset is not a verification study."""
+    lines = convergence_lines(ds)
+    if not lines:
+        return None
+    table = Table(title=f"{ds.attrs.get('title', 'study')}: error against resolution and run time")
+    for name in ("line", "measure", "order p", "cost q", "error at 1 s", "finest error",
+                 "finest wall (s)", "coarsest error"):
+        table.add_column(name, justify="left" if name in ("line", "measure") else "right")
+    for line in lines:
+        finest = int(np.argmin(line.spacing))
+        coarsest = int(np.argmax(line.spacing))
+        for m, e in line.errors.items():
+            table.add_row(line.label, m, _fmt(line.order[m], ".2f"), _fmt(line.cost[m], ".2f"),
+                          _fmt(line.at_one_second[m]), _fmt(e[finest]),
+                          _fmt(line.wall_time[finest]), _fmt(e[coarsest]))
+    return table

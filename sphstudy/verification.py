@@ -1,0 +1,70 @@
+"""Error of a run against its exact reference (the run spec's ``verification``).
+
+``planar_impact``: the exact profile at the run's end time (``exact.planar_fields``; a
+symmetric impact with strength, ``exact.hydro_impact`` without) is compared with the
+particles of the flyer and target (in 2D, the two lattice rows next to the strip's centre
+line, where the state is uniaxial strain until lateral release arrives). Measures:
+
+* ``error_l1`` -- ``sum_i V_i |u_i - u_exact(x_i)| / (V sum_i V_i)`` over those particles
+  (V_i = m_i / rho_i): the L1 error of the particle-velocity profile relative to the
+  impact speed; it measures front positions and widths as well as levels.
+* ``error_plateau`` -- the largest relative error of ``-sigma_xx`` (median over the middle
+  half of each constant state behind a wave in the target) against the exact state:
+  the shocked pressure, and with strength the elastic precursor as well. A state whose
+  exact extent is narrower than :data:`RESOLVED` smoothing lengths is not resolved by
+  the run (its plateau is all smeared front) and is left out; NaN if none is resolved.
+"""
+
+import numpy as np
+
+from . import exact
+from .scene import material_table_row
+
+#: Narrowest state, in smoothing lengths h_inp x spacing, whose plateau is measured.
+RESOLVED = 4.0
+
+#: The error measures a verified run records, with their long names.
+MEASURES = {
+    "error_l1": "L1 error of the particle-velocity profile over the impact speed",
+    "error_plateau": "largest relative error of the plateau stresses behind the waves",
+}
+
+
+def _waves(spec, velocity):
+    ver = spec.verification
+    flyer, target = spec.regions[ver.flyer], spec.regions[ver.target]
+    frow, trow = material_table_row(spec, flyer), material_table_row(spec, target)
+    if flyer.strength is None and target.strength is None:
+        return exact.hydro_impact(frow, trow, velocity)
+    waves = exact.symmetric_impact(trow, velocity)
+    return waves, exact.mirror(waves, velocity)
+
+
+def errors(spec, scene, state):
+    """The error measures of the state at the run's end (a dict of floats)."""
+    ver = spec.verification
+    names = scene.region_names
+    flyer, target = spec.regions[ver.flyer], spec.regions[ver.target]
+    velocity = flyer.velocity[0]
+    x0 = target.shape.lower[0]
+    select = np.isin(state.mat, [names.index(ver.flyer), names.index(ver.target)])
+    if spec.dimension == 2:
+        centre = 0.5 * (target.shape.lower[1] + target.shape.upper[1])
+        select &= np.abs(state.x[:, 1] - centre) < scene.spacing
+    x = state.x[select, 0] - x0
+    u = state.v[select, 0]
+    stress = state.p[select] - (state.S[select, 0, 0] if state.strength else 0.0)
+    volume = state.m[select] / state.rho[select]
+    target_waves, flyer_waves = _waves(spec, velocity)
+    t = state.t
+    u_exact, _ = exact.planar_fields(x, t, velocity, target_waves, flyer_waves)
+    l1 = float(np.sum(volume * np.abs(u - u_exact)) / (velocity * np.sum(volume)))
+    plateau = np.nan
+    edges = [w.speed * t for w in target_waves] + [target_waves[-1].u * t]
+    h = spec.smoothing.h_inp * scene.spacing
+    for k, w in enumerate(target_waves):
+        hi, lo = edges[k], edges[k + 1]
+        middle = (x > lo + 0.25 * (hi - lo)) & (x < hi - 0.25 * (hi - lo))
+        if hi - lo >= RESOLVED * h and middle.any():
+            plateau = np.nanmax([plateau, abs(float(np.median(stress[middle])) / w.stress - 1.0)])
+    return {"error_l1": l1, "error_plateau": float(plateau)}
