@@ -1,0 +1,31 @@
+# yaml-language-server: $schema=../../schemas/run_spec.schema.json
+# Compression driven toward the Hugoniot singularity s eta = 1 (MODEL.md section 3): an Al
+# slab struck from both sides at 12 km/s. Each shock alone compresses to eta = u/Us = 0.44
+# (s eta = 0.62); where the two meet at the centre the doubly shocked state lies beyond
+# the singularity of this EOS, so the solver must hold eta below it and count it, and the
+# stability check must report it instead of producing NaN.
+title: Al slab struck from both sides at 12 km/s (double shock toward s eta = 1)
+units: cgs
+dimension: 1
+materials:
+  eos:
+    al: {model: linear_us_up, c0: 5.24e+5, s: 1.40, gamma0: 1.97, solid_density: 2.703}
+regions:
+  left:
+    shape: {type: box, lower: [-1.0], upper: [0.0]}
+    density: 2.703
+    velocity: [1.2e+6]
+    eos: al
+  slab:
+    shape: {type: box, lower: [0.0], upper: [1.0]}
+    density: 2.703
+    eos: al
+  right:
+    shape: {type: box, lower: [1.0], upper: [2.0]}
+    density: 2.703
+    velocity: [-1.2e+6]
+    eos: al
+particles: {spacing: 0.005}
+control: {max_time: 1.5e-6}
+output:
+  history: {interval: 1.0e-8}
