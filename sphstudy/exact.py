@@ -99,7 +99,8 @@ def _jump(row, ahead, rho):
     """
     dv = 1.0 / ahead.rho - 1.0 / rho
     a = _stress(row, rho, 0.0)
-    b = _stress(row, rho, 1.0) - a
+    scale = max(abs(a) / rho, 1.0)  # an energy step of the size of a: no cancellation
+    b = (_stress(row, rho, scale) - a) / scale
     denominator = 1.0 - 0.5 * b * dv
     if denominator <= 0.0:
         return None
