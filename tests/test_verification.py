@@ -16,7 +16,7 @@ from sphstudy.collect import open_study
 from sphstudy.convergence import convergence_lines, convergence_table, fit_power
 from sphstudy.errors import SpecError
 from sphstudy.scene import build_scene
-from sphstudy.study import parse_study, run_study
+from sphstudy.study import parse_study
 from sphstudy.testing import put
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
