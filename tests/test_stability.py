@@ -186,3 +186,13 @@ def test_ring_shape_area_and_membership():
     with pytest.raises(sphstudy.SpecError, match="outer radius"):
         spec = sphstudy.load_spec(STABILITY / "rings.yaml").model_dump(by_alias=True)
         sphstudy.parse_spec(put(spec, "regions.left.shape.outer_radius", 0.02))
+
+
+def test_cubic_spline_pairs_at_40_neighbours_where_wendland_does_not():
+    base = sphstudy.load_spec(STABILITY / "pairing.yaml")
+    cubic = sphstudy.run(base).attrs
+    wendland = sphstudy.run(base.model_copy(update={"kernel": "wendland_c2"})).attrs
+    assert cubic["unstable_criterion"] == "clumping"
+    assert wendland["classification"] == "stable"
+    assert wendland["max_clumped_fraction"] < 0.2 * cubic["max_clumped_fraction"]
+    assert wendland["closest_pair"] > 2 * cubic["closest_pair"]

@@ -8,7 +8,7 @@
 #   density_193    1D gold (19.3 g/cm3) into a 0.1 g/cm3 foam at 300 m/s
 #   hugoniot       1D double shock driven toward s eta = 1
 #   rings_*        colliding rubber rings without and with artificial stress (eps 0.3, n 4)
-#   pairing_*      40 neighbours, jittered block struck at 2 km/s: cubic spline vs Wendland C2
+#   pairing_*      40 neighbours, jittered compressed block released: cubic spline vs Wendland C2
 title: stability of SPH with strength on stiff and extreme cases
 cases:
   - {name: seed_f-1, base: ../seed_scene.yaml, set: {coupling.mode: partial, coupling.factor: -1.0}}
