@@ -5,7 +5,7 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import SUPPORT, kernel_w
-from .neighbours import cell_of
+from .neighbours import col_span, row_span
 
 
 @njit(cache=True)
@@ -108,12 +108,16 @@ def closest_pair_fraction(x, m, rho, h, lo, size, ncx, ncy, start, order, out):
     n, dim = x.shape
     two_d = dim > 1
     inv = 1.0 / dim
+    hmax = h.max()
     for i in prange(n):
         best = np.inf
         di = (m[i] / rho[i]) ** inv
-        cx, cy = cell_of(x[i, 0], x[i, 1] if two_d else 0.0, lo, size, ncx, ncy)
-        for ky in range(max(cy - 1, 0), min(cy + 2, ncy)):
-            for kx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+        xi, yi = x[i, 0], x[i, 1] if two_d else 0.0
+        reach = 0.5 * SUPPORT * (h[i] + hmax)
+        ky0, ky1 = row_span(yi, reach, lo, size, ncy)
+        for ky in range(ky0, ky1 + 1):
+            kx0, kx1 = col_span(ky, xi, yi, reach, lo, size, ncx, ncy)
+            for kx in range(kx0, kx1 + 1):
                 cell = ky * ncx + kx
                 for k in range(start[cell], start[cell + 1]):
                     j = order[k]

@@ -26,7 +26,7 @@ from numba import njit, prange
 
 from .coupling import CROSS, CUT, PARTIAL, TENSION, in_tension, pair_weight
 from .kernels import SUPPORT, kernel_dw, kernel_w
-from .neighbours import cell_of
+from .neighbours import col_span, row_span
 
 
 @njit(cache=True, parallel=True)
@@ -51,6 +51,7 @@ def pair_rates(x, v, m, rho, h, p, c, sig, strength, continuity, kernel,
     dmg = cut_damaged and damage.shape[0] == n
     R, an, w_dp = astress
     repel = R.shape[0] == n
+    hmax = h.max()
     for i in prange(n):
         gi = group[i] if grouped else -1
         if grouped:
@@ -84,9 +85,11 @@ def pair_rates(x, v, m, rho, h, p, c, sig, strength, continuity, kernel,
         qrep = 0.0
         count = 0
         mmax = 0.0
-        cx, cy = cell_of(xi, yi, lo, size, ncx, ncy)
-        for ky in range(max(cy - 1, 0), min(cy + 2, ncy)):
-            for kx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+        reach = 0.5 * SUPPORT * (hi + hmax)
+        ky0, ky1 = row_span(yi, reach, lo, size, ncy)
+        for ky in range(ky0, ky1 + 1):
+            kx0, kx1 = col_span(ky, xi, yi, reach, lo, size, ncx, ncy)
+            for kx in range(kx0, kx1 + 1):
                 cell = ky * ncx + kx
                 for k in range(start[cell], start[cell + 1]):
                     j = order[k]
@@ -196,6 +199,7 @@ def kernel_sum(x, v, m, h, rho, p, sig, strength, kernel, lo, size, ncx, ncy, st
     group, factors, damage, objects, cut_damaged, criterion = links
     grouped = group.shape[0] == n
     dmg = cut_damaged and damage.shape[0] == n
+    hmax = h.max()
     for i in prange(n):
         gi = group[i] if grouped else -1
         xi = x[i, 0]
@@ -203,9 +207,11 @@ def kernel_sum(x, v, m, h, rho, p, sig, strength, kernel, lo, size, ncx, ncy, st
         hi = h[i]
         acc = m[i] * kernel_w(kernel, 0.0, hi, dim)
         count = 0
-        cx, cy = cell_of(xi, yi, lo, size, ncx, ncy)
-        for ky in range(max(cy - 1, 0), min(cy + 2, ncy)):
-            for kx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+        reach = 0.5 * SUPPORT * (hi + hmax)
+        ky0, ky1 = row_span(yi, reach, lo, size, ncy)
+        for ky in range(ky0, ky1 + 1):
+            kx0, kx1 = col_span(ky, xi, yi, reach, lo, size, ncx, ncy)
+            for kx in range(kx0, kx1 + 1):
                 cell = ky * ncx + kx
                 for k in range(start[cell], start[cell + 1]):
                     j = order[k]

@@ -7,6 +7,7 @@ Heun's trapezoid for rho, e and S), one force evaluation per step. The rates of 
 evaluation are part of the state, so a state saved between steps restarts bit for bit.
 """
 
+import time
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -205,6 +206,7 @@ class Simulation:
         self.broken = False  # True once the state holds non-finite values
         self.dt_candidate = np.inf
         self.vmax = 0.0
+        self.timers = None  # {phase: seconds} when set to a dict (benchmarks); None: no clock
         self._adopt(state)
 
     def _adopt(self, state):
@@ -238,7 +240,8 @@ class Simulation:
     _rate_of = {"v": "dv", "e": "de", "rho": "drho", "S": "dS"}
 
     def _cells(self):
-        return neighbours.build_cells(self.state.x, SUPPORT * self.state.h.max())
+        """Cells of side h_max, half the largest support (see ``neighbours.py``)."""
+        return neighbours.build_cells(self.state.x, 0.5 * SUPPORT * self.state.h.max())
 
     def _kernel_sum(self, cells=None):
         s = self.state
@@ -261,7 +264,11 @@ class Simulation:
         s, num = self.state, self.num
         if num.h_vary and not num.average_nn:
             _smoothing_from_density(s.m, s.rho, num.h_inp, num.dim, s.h)
+        clock = self.timers is not None
+        t0 = time.perf_counter() if clock else 0.0
         cells = self.cells = self._cells()  # kept: they match x until the next drift
+        if clock:
+            t0 = self._lap("neighbours", t0)
         if num.sum_density:
             self._kernel_sum(cells)
             s.rho[:] = self._rho_sum
@@ -271,14 +278,24 @@ class Simulation:
         if self._R.shape[0]:
             artificial_stress(s.p, s.S, s.rho, num.stress_epsilon, self._R)
         np.sqrt(s.csq, out=self._c)
+        if clock:
+            t0 = self._lap("pointwise", t0)
         forces.pair_rates(s.x, s.v, s.m, s.rho, s.h, s.p, self._c, self._sig, s.strength,
                           not num.sum_density, num.kernel, num.alpha, num.beta, num.eps,
                           *cells, self.links, self.astress, s.dv, s.drho, s.de, s.grad, s.nn,
                           s.mumax, s.stats)
+        if clock:
+            self._lap("pairs", t0)
         if s.strength:
             strength.stress_rate(s.S, s.grad, s.mat, self.table, s.damage, s.dS)
         if num.average_nn:
             _steer_smoothing(s.nn, float(num.average_nn), s.m, s.rho, num.h_inp, num.dim, s.h)
+
+    def _lap(self, phase, t0):
+        """Add the time since ``t0`` to ``phase``; return now."""
+        t1 = time.perf_counter()
+        self.timers[phase] = self.timers.get(phase, 0.0) + t1 - t0
+        return t1
 
     def _check(self, first=False, base=None):
         """Health and the next dt; growth is limited relative to ``base`` (the last dt)."""

@@ -1,0 +1,182 @@
+"""Speed and memory of the solver on the seed scene's physics, with medians of repeats.
+
+For each particle count (about 3k, 30k, 300k by default) and thread count (1 and 2) it
+runs, in a fresh process, the seed scene (iron cone on iron cylinder struck by an
+aluminium plate; strength, two groups, partial disconnect 0.5) and the same particles as
+a fluid without groups, for a fixed number of steps, and prints particle-steps/s, pair
+evaluations/s, mean neighbours, seconds per step by phase (neighbour search, pair loop,
+point-wise update, output), peak memory per particle, and, once, the compile time on an
+empty numba cache and the start-up time after it. Not part of the test suite.
+
+Usage: ``python benchmarks/bench.py [--sizes 3000 30000 300000] [--threads 1 2]
+[--repeats 3] [--json FILE]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SEED = ROOT / "studies" / "seed_scene.yaml"
+PHASES = ("neighbours", "pairs", "pointwise", "update", "output")
+
+
+def machine() -> str:
+    model = ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import numba
+
+    return (f"{model or platform.processor()}, {os.cpu_count()} CPUs, {platform.system()} "
+            f"{platform.release()}, Python {platform.python_version()}, numpy {np.__version__}, "
+            f"numba {numba.__version__}")
+
+
+def scene_spec(n: int, fluid: bool):
+    """The seed scene at ``n`` particles (partial 0.5), or its particles as a fluid."""
+    import sphstudy
+
+    data = sphstudy.load_spec(SEED).model_dump(by_alias=True, exclude_none=True)
+    data["particles"] = {"nparticles": n}
+    data["output"] = {"history": {"interval": data["control"]["max_time"] / 2000}}
+    if fluid:
+        data["groups"] = {}
+        data["coupling"] = {}
+        data["materials"]["strength"] = {}
+        for region in data["regions"].values():
+            region.pop("strength", None)
+    else:
+        data["coupling"] = {"mode": "partial", "factor": 0.5}
+    return sphstudy.parse_spec(data)
+
+
+def worker(n: int, threads: int, steps: int, repeats: int, fluid: bool) -> dict:
+    """Runs in its own process: the measurements of one scene at one thread count."""
+    import numba
+
+    from solver.simulation import Simulation
+    from sphstudy.recorders import Recorders
+    from sphstudy.scene import build_scene
+
+    numba.set_num_threads(threads)
+    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    spec = scene_spec(n, fluid)
+    scene = build_scene(spec)
+    sim = Simulation(scene.state, scene.table, scene.numerics, scene.factors)
+    sim.initialise()
+    recorders = Recorders(spec, scene)
+    sim.step()  # the first step outside the clock
+    runs = []
+    for _ in range(repeats):
+        sim.timers = {}
+        out = 0.0
+        pairs = 0.0
+        start = time.perf_counter()
+        for _ in range(steps):
+            sim.step()
+            t0 = time.perf_counter()
+            recorders.sample(sim, t0 - start, force=False)
+            out += time.perf_counter() - t0
+            pairs += float(sim.state.nn.sum())
+        wall = time.perf_counter() - start
+        phases = dict(sim.timers)
+        phases["output"] = out
+        phases["update"] = wall - out - sum(phases.get(p, 0.0) for p in
+                                            ("neighbours", "pairs", "pointwise"))
+        runs.append({"wall": wall, "pairs": pairs, "phases": phases})
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    npart = len(sim.state.m)
+    med = lambda f: float(np.median([f(r) for r in runs]))  # noqa: E731
+    return {
+        "n": npart, "threads": threads, "fluid": fluid, "steps": steps, "repeats": repeats,
+        "particle_steps_per_s": med(lambda r: npart * steps / r["wall"]),
+        "pairs_per_s": med(lambda r: r["pairs"] / r["wall"]),
+        "mean_neighbours": med(lambda r: r["pairs"] / (npart * steps)),
+        "s_per_step": med(lambda r: r["wall"] / steps),
+        "phases_s_per_step": {p: med(lambda r: r["phases"].get(p, 0.0) / steps) for p in PHASES},
+        "peak_rss_mb": rss / 1024, "rss_before_scene_mb": rss0 / 1024,
+        "bytes_per_particle": (rss - rss0) * 1024 / npart,
+    }
+
+
+def _run_worker(n, threads, steps, repeats, fluid, env=None) -> dict:
+    cmd = [sys.executable, __file__, "--worker", str(n), str(threads), str(steps),
+           str(repeats), str(int(fluid))]
+    done = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, check=True)
+    return json.loads(done.stdout.splitlines()[-1])
+
+
+def startup(cache_dir: str) -> float:
+    """Seconds from a fresh interpreter to the end of the first step of a tiny run."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": cache_dir}
+    code = ("import time; t = time.perf_counter(); import sphstudy; "
+            "from sphstudy.testing import tiny_spec; "
+            "s = sphstudy.parse_spec(tiny_spec()); "
+            "s = s.model_copy(update={'control': s.control.model_copy(update={'max_steps': 1})}); "
+            "sphstudy.run(s); print(time.perf_counter() - t)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env=env, cwd=ROOT, check=True)
+    return float(done.stdout.split()[-1])
+
+
+def steps_for(n: int) -> int:
+    return max(3, int(round(3.0e6 / n)))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=[3000, 30000, 300000])
+    parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--json", type=Path, default=None, help="Also write the figures here.")
+    parser.add_argument("--worker", nargs=5, type=int, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.worker:
+        n, threads, steps, repeats, fluid = args.worker
+        print(json.dumps(worker(n, threads, steps, repeats, bool(fluid))))
+        return
+    print(machine())
+    with tempfile.TemporaryDirectory() as cache:
+        cold = startup(cache)
+        warm = startup(cache)
+    print(f"start-up to the first step: {cold:.1f} s on an empty numba cache (compiling), "
+          f"{warm:.2f} s after it")
+    results = []
+    header = (f"{'particles':>9} {'thr':>3} {'scene':>14} {'p-steps/s':>10} {'pairs/s':>9} "
+              f"{'nn':>5} {'s/step':>8} " + " ".join(f"{p:>10}" for p in PHASES)
+              + f" {'B/particle':>10}")
+    print(header)
+    for n in args.sizes:
+        for threads in args.threads:
+            for fluid in (False, True):
+                r = _run_worker(n, threads, steps_for(n), args.repeats, fluid)
+                results.append(r)
+                phases = " ".join(f"{r['phases_s_per_step'][p]:10.2e}" for p in PHASES)
+                scene = "fluid, no grp" if fluid else "solid+disconn"
+                print(f"{r['n']:9d} {threads:3d} {scene:>14} {r['particle_steps_per_s']:10.3g} "
+                      f"{r['pairs_per_s']:9.3g} {r['mean_neighbours']:5.1f} "
+                      f"{r['s_per_step']:8.2e} {phases} {r['bytes_per_particle']:10.0f}",
+                      flush=True)
+    if args.json:
+        args.json.write_text(json.dumps({"machine": machine(), "startup_cold_s": cold,
+                                         "startup_warm_s": warm, "runs": results}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
