@@ -75,11 +75,19 @@ def worker(n: int, threads: int, steps: int, repeats: int, fluid: bool) -> dict:
     from sphstudy.scene import build_scene
 
     numba.set_num_threads(threads)
+
+    def simulation(spec):
+        scene = build_scene(spec)
+        sim = Simulation(scene.state, scene.table, scene.numerics, scene.factors)
+        sim.initialise()
+        return scene, sim
+
+    _, tiny = simulation(scene_spec(300, fluid))  # load every compiled kernel first
+    tiny.step()
+    del tiny
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     spec = scene_spec(n, fluid)
-    scene = build_scene(spec)
-    sim = Simulation(scene.state, scene.table, scene.numerics, scene.factors)
-    sim.initialise()
+    scene, sim = simulation(spec)
     recorders = Recorders(spec, scene)
     sim.step()  # the first step outside the clock
     runs = []
@@ -110,7 +118,7 @@ def worker(n: int, threads: int, steps: int, repeats: int, fluid: bool) -> dict:
         "mean_neighbours": med(lambda r: r["pairs"] / (npart * steps)),
         "s_per_step": med(lambda r: r["wall"] / steps),
         "phases_s_per_step": {p: med(lambda r: r["phases"].get(p, 0.0) / steps) for p in PHASES},
-        "peak_rss_mb": rss / 1024, "rss_before_scene_mb": rss0 / 1024,
+        "peak_rss_mb": rss / 1024, "rss_before_scene_mb": rss0 / 1024,  # after compiling
         "bytes_per_particle": (rss - rss0) * 1024 / npart,
     }
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numba import njit, prange
 
-from . import eos, forces, neighbours, strength
+from . import eos, forces, neighbours, ordering, strength
 from .artificial_stress import artificial_stress
 from .coupling import NSTATS
 from .kernels import CUBIC_SPLINE, SUPPORT, kernel_w
@@ -223,6 +223,44 @@ class Simulation:
         self._R = np.zeros((n if num.stress_epsilon > 0.0 else 0, dim, dim))
         self.astress = (self._R, float(num.stress_n),
                         kernel_w(num.kernel, 1.0 / num.h_inp, 1.0, dim))
+        self._identity = np.arange(n)
+        self._sorted = {}  # cell-ordered copies of the pair loop's arrays, by name
+
+    _PAIR_INPUTS = ("x", "v", "m", "rho", "h", "p", "c", "sig", "group", "damage", "R")
+    _PAIR_OUTPUTS = ("dv", "drho", "de", "grad", "nn", "mumax", "stats")
+
+    def _array(self, name):
+        own = {"c": self._c, "sig": self._sig, "R": self._R}
+        return own[name] if name in own else getattr(self.state, name)
+
+    def _pair_pass(self, cells):
+        """``pair_rates`` on cell-ordered copies of its inputs (``ordering.py``)."""
+        s, num = self.state, self.num
+        n = len(s.m)
+        lo, size, ncx, ncy, start, order = cells
+        view = {}
+        for name in (*self._PAIR_INPUTS, *self._PAIR_OUTPUTS):
+            a = self._array(name)
+            if ordering.rows(a, n) is None:
+                view[name] = a
+                continue
+            if name not in self._sorted:
+                self._sorted[name] = np.empty_like(a)
+            view[name] = self._sorted[name]
+            if name in self._PAIR_INPUTS:
+                ordering.gather(a.reshape(n, -1), order, view[name].reshape(n, -1))
+        links = (view["group"], *self.links[1:2], view["damage"], *self.links[3:])
+        astress = (view["R"], *self.astress[1:])
+        continuity = not num.sum_density
+        forces.pair_rates(view["x"], view["v"], view["m"], view["rho"], view["h"], view["p"],
+                          view["c"], view["sig"], s.strength, continuity, num.kernel,
+                          num.alpha, num.beta, num.eps, lo, size, ncx, ncy, start,
+                          self._identity, links, astress, view["dv"], view["drho"], view["de"],
+                          view["grad"], view["nn"], view["mumax"], view["stats"])
+        for name in self._PAIR_OUTPUTS:
+            a = self._array(name)
+            if name in self._sorted and not (name == "drho" and not continuity):
+                ordering.scatter(view[name].reshape(n, -1), order, a.reshape(n, -1))
 
     def resume(self, state):
         """Continue from a state saved between steps (its rates are part of it)."""
@@ -280,10 +318,7 @@ class Simulation:
         np.sqrt(s.csq, out=self._c)
         if clock:
             t0 = self._lap("pointwise", t0)
-        forces.pair_rates(s.x, s.v, s.m, s.rho, s.h, s.p, self._c, self._sig, s.strength,
-                          not num.sum_density, num.kernel, num.alpha, num.beta, num.eps,
-                          *cells, self.links, self.astress, s.dv, s.drho, s.de, s.grad, s.nn,
-                          s.mumax, s.stats)
+        self._pair_pass(cells)
         if clock:
             self._lap("pairs", t0)
         if s.strength:

@@ -147,3 +147,35 @@ def test_astronomically_far_particle_does_not_crash_the_interpreter():
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=120)
     assert proc.returncode == 0, proc.returncode
+
+
+def test_cell_ordered_pair_pass_is_bit_identical_to_the_direct_one():
+    """The pair loop on cell-ordered copies (solver/ordering.py) gives the same rates, to
+    the last bit, as on the particles in their own order: every particle sees its
+    neighbours in the same sequence."""
+    import sphstudy
+    from pathlib import Path
+
+    from solver import forces
+    from solver.simulation import Simulation
+    from sphstudy.scene import build_scene
+
+    seed = Path(__file__).resolve().parents[1] / "studies" / "seed_scene.yaml"
+    data = sphstudy.load_spec(seed).model_dump(by_alias=True)
+    data["particles"] = {"nparticles": 800}
+    data["coupling"] = {"mode": "partial", "factor": 0.5}
+    scene = build_scene(sphstudy.parse_spec(data))
+    sim = Simulation(scene.state, scene.table, scene.numerics, scene.factors)
+    sim.initialise()
+    for _ in range(40):  # let the plate move and the lattice deform
+        sim.step()
+    s, num = sim.state, sim.num
+    sim._pair_pass(sim.cells)  # both passes on the same inputs: the state as it is now
+    direct = {k: np.zeros_like(getattr(s, k)) for k in ("dv", "drho", "de", "grad", "nn",
+                                                         "mumax", "stats")}
+    forces.pair_rates(s.x, s.v, s.m, s.rho, s.h, s.p, sim._c, sim._sig, s.strength, True,
+                      num.kernel, num.alpha, num.beta, num.eps, *sim.cells, sim.links,
+                      sim.astress, *direct.values())
+    for name, values in direct.items():
+        assert np.array_equal(values, getattr(s, name)), name
+    assert not np.array_equal(sim.cells[-1], np.arange(len(s.m)))  # the order is not trivial

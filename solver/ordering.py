@@ -1,0 +1,35 @@
+"""Cell-ordered copies of per-particle arrays, for memory locality in the pair loop.
+
+The pair loop reads every neighbour's position, velocity, density, stress, ... In the
+particles' own order, neighbours are scattered through memory once a body deforms; in
+the cell list's order, the particles of a cell, and of its neighbouring cells along a
+row, are adjacent. ``gather`` copies the inputs into cell order (O(N)), the pair loop
+runs on the copies with the identity as its cell order, and ``scatter`` puts the rates
+back. Each particle sees its neighbours in the same sequence as without the copies, so
+the rates are the same to the last bit.
+"""
+
+from numba import njit, prange
+
+
+@njit(cache=True, parallel=True)
+def gather(src, order, dst):
+    """``dst[a] = src[order[a]]`` for (N, k) arrays."""
+    for a in prange(order.shape[0]):
+        i = order[a]
+        for k in range(src.shape[1]):
+            dst[a, k] = src[i, k]
+
+
+@njit(cache=True, parallel=True)
+def scatter(src, order, dst):
+    """``dst[order[a]] = src[a]`` for (N, k) arrays."""
+    for a in prange(order.shape[0]):
+        i = order[a]
+        for k in range(src.shape[1]):
+            dst[i, k] = src[a, k]
+
+
+def rows(a, n):
+    """``a`` as an (N, k) view when it has a row per particle, else None."""
+    return a.reshape(n, -1) if a.shape[0] == n and a.size else None
