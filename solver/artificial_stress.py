@@ -37,11 +37,16 @@ def artificial_stress(p, S, rho, eps, R):
         mean = 0.5 * (a + c)
         half = 0.5 * (a - c)
         rad = np.sqrt(half * half + b * b)
-        theta = 0.5 * np.arctan2(b, half)  # first principal direction (cos, sin)
-        co, si = np.cos(theta), np.sin(theta)
         r1 = _repulsion(mean + rad, rho2, eps)
         r2 = _repulsion(mean - rad, rho2, eps)
-        R[i, 0, 0] = r1 * co * co + r2 * si * si
-        R[i, 1, 1] = r1 * si * si + r2 * co * co
-        R[i, 0, 1] = (r1 - r2) * co * si
+        if rad == 0.0:  # isotropic: every direction is principal
+            R[i, 0, 0] = R[i, 1, 1] = r1
+            R[i, 0, 1] = R[i, 1, 0] = 0.0
+            continue
+        # the projector on the first principal direction, (sigma - l2 I) / (l1 - l2)
+        pxx = (half + rad) / (2.0 * rad)
+        pxy = b / (2.0 * rad)
+        R[i, 0, 0] = r2 + (r1 - r2) * pxx
+        R[i, 1, 1] = r1 - (r1 - r2) * pxx
+        R[i, 0, 1] = (r1 - r2) * pxy
         R[i, 1, 0] = R[i, 0, 1]

@@ -107,11 +107,13 @@ def closest_pair_fraction(x, m, rho, h, lo, size, ncx, ncy, start, order, out):
     measure does not depend on how h is chosen."""
     n, dim = x.shape
     two_d = dim > 1
-    inv = 1.0 / dim
+    spacing = np.empty(n)
+    for i in prange(n):
+        spacing[i] = (m[i] / rho[i]) ** (1.0 / dim)
     hmax = h.max()
     for i in prange(n):
-        best = np.inf
-        di = (m[i] / rho[i]) ** inv
+        best = np.inf  # of (r_ij / d_ij)^2: one square root per particle, not per pair
+        di = spacing[i]
         xi, yi = x[i, 0], x[i, 1] if two_d else 0.0
         reach = 0.5 * SUPPORT * (h[i] + hmax)
         ky0, ky1 = row_span(yi, reach, lo, size, ncy)
@@ -123,9 +125,11 @@ def closest_pair_fraction(x, m, rho, h, lo, size, ncx, ncy, start, order, out):
                     j = order[k]
                     if j == i:
                         continue
-                    dx = x[i, 0] - x[j, 0]
-                    dy = x[i, 1] - x[j, 1] if two_d else 0.0
-                    r = np.sqrt(dx * dx + dy * dy)
-                    if r < SUPPORT * 0.5 * (h[i] + h[j]):
-                        best = min(best, 2.0 * r / (di + (m[j] / rho[j]) ** inv))
-        out[i] = best
+                    dx = xi - x[j, 0]
+                    dy = yi - x[j, 1] if two_d else 0.0
+                    r2 = dx * dx + dy * dy
+                    rs = SUPPORT * 0.5 * (h[i] + h[j])
+                    if r2 < rs * rs:
+                        dij = 0.5 * (di + spacing[j])
+                        best = min(best, r2 / (dij * dij))
+        out[i] = np.sqrt(best)

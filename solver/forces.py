@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit, prange
 
 from .coupling import CROSS, CUT, PARTIAL, TENSION, in_tension, pair_weight
-from .kernels import SUPPORT, kernel_dw, kernel_w
+from .kernels import SUPPORT, kernel_dwq, kernel_w, kernel_wq
 from .neighbours import col_span, row_span
 
 
@@ -106,7 +106,9 @@ def pair_rates(x, v, m, rho, h, p, c, sig, strength, continuity, kernel,
                     if r2 == 0.0:
                         continue  # coincident pair: the gradient vanishes by symmetry
                     r = np.sqrt(r2)
-                    fac = kernel_dw(kernel, r, hij, dim) / r
+                    ih = 1.0 / hij
+                    q = r * ih
+                    fac = kernel_dwq(kernel, q, ih, dim) / r
                     gx = fac * dx
                     gy = fac * dy
                     dvx = vxi - v[j, 0]
@@ -148,7 +150,8 @@ def pair_rates(x, v, m, rho, h, p, c, sig, strength, continuity, kernel,
                         syy = sxx
                     if repel:
                         hd = hij if dim == 1 else hij * hij
-                        fn = (kernel_w(kernel, r, hij, dim) * hd / w_dp) ** an
+                        f = kernel_wq(kernel, q, ih, dim) * hd / w_dp
+                        fn = (f * f) * (f * f) if an == 4.0 else f ** an  # pow is slow
                         rxx = fn * (R[i, 0, 0] + R[j, 0, 0])
                         rxy = fn * (R[i, 0, 1] + R[j, 0, 1]) if two_d else 0.0
                         ryy = fn * (R[i, 1, 1] + R[j, 1, 1]) if two_d else 0.0

@@ -24,20 +24,19 @@ SUPPORT = 2.0
 
 
 @njit(cache=True, inline="always")
-def _cubic_sigma(h, dim):
-    """Normalisation of the M4 spline: 2/(3h), 10/(7 pi h^2), 1/(pi h^3)."""
+def _cubic_sigma(ih, dim):
+    """Normalisation of the M4 spline from 1/h: 2/(3h), 10/(7 pi h^2), 1/(pi h^3)."""
     if dim == 1:
-        return 2.0 / (3.0 * h)
+        return (2.0 / 3.0) * ih
     if dim == 2:
-        return 10.0 / (7.0 * np.pi * h * h)
-    return 1.0 / (np.pi * h * h * h)
+        return (10.0 / (7.0 * np.pi)) * ih * ih
+    return ih * ih * ih / np.pi
 
 
 @njit(cache=True, inline="always")
-def cubic_w(r, h, dim):
-    """Cubic B-spline (Monaghan & Lattanzio 1985), support 2h."""
-    q = r / h
-    s = _cubic_sigma(h, dim)
+def cubic_wq(q, ih, dim):
+    """Cubic B-spline (Monaghan & Lattanzio 1985) at q = r/h, given 1/h; support q < 2."""
+    s = _cubic_sigma(ih, dim)
     if q < 1.0:
         return s * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
     if q < 2.0:
@@ -47,10 +46,9 @@ def cubic_w(r, h, dim):
 
 
 @njit(cache=True, inline="always")
-def cubic_dw(r, h, dim):
-    """dW/dr of the cubic B-spline."""
-    q = r / h
-    s = _cubic_sigma(h, dim) / h
+def cubic_dwq(q, ih, dim):
+    """dW/dr of the cubic B-spline at q = r/h, given 1/h."""
+    s = _cubic_sigma(ih, dim) * ih
     if q < 1.0:
         return s * (-3.0 * q + 2.25 * q * q)
     if q < 2.0:
@@ -60,24 +58,35 @@ def cubic_dw(r, h, dim):
 
 
 @njit(cache=True, inline="always")
-def _wendland_sigma(c4, h, dim):
-    """Normalisations: C2 5/(8h), 7/(4 pi h^2), 21/(16 pi h^3); C4 3/(4h), 9/(4 pi h^2),
-    495/(256 pi h^3)."""
-    if dim == 1:
-        return (0.75 if c4 else 0.625) / h
-    if dim == 2:
-        return (9.0 if c4 else 7.0) / (4.0 * np.pi * h * h)
-    return (495.0 / 256.0 if c4 else 21.0 / 16.0) / (np.pi * h * h * h)
+def cubic_w(r, h, dim):
+    """Cubic B-spline W(r, h), support 2h."""
+    return cubic_wq(r / h, 1.0 / h, dim)
 
 
 @njit(cache=True, inline="always")
-def wendland_w(c4, r, h, dim):
-    """Wendland C2 (``c4`` False) or C4 kernel, support 2h."""
-    q = r / h
+def cubic_dw(r, h, dim):
+    """dW/dr of the cubic B-spline."""
+    return cubic_dwq(r / h, 1.0 / h, dim)
+
+
+@njit(cache=True, inline="always")
+def _wendland_sigma(c4, ih, dim):
+    """Normalisations: C2 5/(8h), 7/(4 pi h^2), 21/(16 pi h^3); C4 3/(4h), 9/(4 pi h^2),
+    495/(256 pi h^3)."""
+    if dim == 1:
+        return (0.75 if c4 else 0.625) * ih
+    if dim == 2:
+        return ((9.0 if c4 else 7.0) / (4.0 * np.pi)) * ih * ih
+    return ((495.0 / 256.0 if c4 else 21.0 / 16.0) / np.pi) * ih * ih * ih
+
+
+@njit(cache=True, inline="always")
+def wendland_wq(c4, q, ih, dim):
+    """Wendland C2 (``c4`` False) or C4 kernel at q = r/h, given 1/h; support q < 2."""
     if q >= 2.0:
         return 0.0
     t = 1.0 - 0.5 * q
-    s = _wendland_sigma(c4, h, dim)
+    s = _wendland_sigma(c4, ih, dim)
     if dim == 1:
         if c4:
             return s * t**5 * (2.0 * q * q + 2.5 * q + 1.0)
@@ -88,13 +97,12 @@ def wendland_w(c4, r, h, dim):
 
 
 @njit(cache=True, inline="always")
-def wendland_dw(c4, r, h, dim):
-    """dW/dr of the Wendland C2 or C4 kernel."""
-    q = r / h
+def wendland_dwq(c4, q, ih, dim):
+    """dW/dr of the Wendland C2 or C4 kernel at q = r/h, given 1/h."""
     if q >= 2.0:
         return 0.0
     t = 1.0 - 0.5 * q
-    s = _wendland_sigma(c4, h, dim) / h
+    s = _wendland_sigma(c4, ih, dim) * ih
     if dim == 1:
         if c4:
             return -3.5 * s * q * t**4 * (1.0 + 2.0 * q)
@@ -105,16 +113,29 @@ def wendland_dw(c4, r, h, dim):
 
 
 @njit(cache=True, inline="always")
+def kernel_wq(code, q, ih, dim):
+    """W of the kernel selected by ``code`` at q = r/h, given 1/h (what pair loops call:
+    one division per pair for 1/h, none in the kernel)."""
+    if code == CUBIC_SPLINE:
+        return cubic_wq(q, ih, dim)
+    return wendland_wq(code == WENDLAND_C4, q, ih, dim)
+
+
+@njit(cache=True, inline="always")
+def kernel_dwq(code, q, ih, dim):
+    """dW/dr of the kernel selected by ``code`` at q = r/h, given 1/h."""
+    if code == CUBIC_SPLINE:
+        return cubic_dwq(q, ih, dim)
+    return wendland_dwq(code == WENDLAND_C4, q, ih, dim)
+
+
+@njit(cache=True, inline="always")
 def kernel_w(code, r, h, dim):
     """W(r, h) of the kernel selected by ``code``."""
-    if code == CUBIC_SPLINE:
-        return cubic_w(r, h, dim)
-    return wendland_w(code == WENDLAND_C4, r, h, dim)
+    return kernel_wq(code, r / h, 1.0 / h, dim)
 
 
 @njit(cache=True, inline="always")
 def kernel_dw(code, r, h, dim):
     """dW/dr of the kernel selected by ``code``."""
-    if code == CUBIC_SPLINE:
-        return cubic_dw(r, h, dim)
-    return wendland_dw(code == WENDLAND_C4, r, h, dim)
+    return kernel_dwq(code, r / h, 1.0 / h, dim)

@@ -194,6 +194,11 @@ def _steer_smoothing(nn, target, m, rho, h_inp, dim, h):
 class Simulation:
     """Advances a :class:`State` under the equations of MODEL.md sections 2-4 and 7."""
 
+    #: What the pair loop reads and writes per particle (gathered into, scattered from,
+    #: cell order by ``_pair_pass``).
+    _PAIR_INPUTS = ("x", "v", "m", "rho", "h", "p", "c", "sig", "group", "damage", "R")
+    _PAIR_OUTPUTS = ("dv", "drho", "de", "grad", "nn", "mumax", "stats")
+
     def __init__(self, state, table, numerics, factors=None):
         """``factors[a, b]`` is the disconnect factor of groups a and b (``numerics.objects``)."""
         assert state.x.shape[1] == numerics.dim
@@ -225,9 +230,6 @@ class Simulation:
                         kernel_w(num.kernel, 1.0 / num.h_inp, 1.0, dim))
         self._identity = np.arange(n)
         self._sorted = {}  # cell-ordered copies of the pair loop's arrays, by name
-
-    _PAIR_INPUTS = ("x", "v", "m", "rho", "h", "p", "c", "sig", "group", "damage", "R")
-    _PAIR_OUTPUTS = ("dv", "drho", "de", "grad", "nn", "mumax", "stats")
 
     def _array(self, name):
         own = {"c": self._c, "sig": self._sig, "R": self._R}
