@@ -51,6 +51,7 @@ def pair_rates(x, v, m, rho, h, p, c, sig, strength, continuity, kernel,
     dmg = cut_damaged and damage.shape[0] == n
     R, an, w_dp = astress
     repel = R.shape[0] == n
+    full = strength or keep_grad  # else a fluid needs only the divergence of v
     hmax = h.max()
     for i in prange(n):
         gi = group[i] if grouped else -1
@@ -162,20 +163,28 @@ def pair_rates(x, v, m, rho, h, p, c, sig, strength, continuity, kernel,
                                       + ryy * dvy * gy)
                     ax += mj * ((sxx - pij) * gx + sxy * gy)
                     ay += mj * (sxy * gx + (syy - pij) * gy)
-                    txx += mj * dvx * gx
-                    txy += mj * dvx * gy
-                    tyx += mj * dvy * gx
-                    tyy += mj * dvy * gy
-                    qvisc += mj * pij * (dvx * gx + dvy * gy)
+                    vg = dvx * gx + dvy * gy
+                    qvisc += mj * pij * vg
                     vj = mj / rho[j]
-                    gxx -= vj * dvx * gx
-                    gxy -= vj * dvx * gy
-                    gyx -= vj * dvy * gx
-                    gyy -= vj * dvy * gy
+                    if full:
+                        txx += mj * dvx * gx
+                        txy += mj * dvx * gy
+                        tyx += mj * dvy * gx
+                        tyy += mj * dvy * gy
+                        gxx -= vj * dvx * gx
+                        gxy -= vj * dvx * gy
+                        gyx -= vj * dvy * gx
+                        gyy -= vj * dvy * gy
+                    else:  # the traces only, held in txx and gxx
+                        txx += mj * vg
+                        gxx -= vj * vg
         dv[i, 0] = ax
         if two_d:
             dv[i, 1] = ay
-        de[i] = -(sxxi * txx + sxyi * (txy + tyx) + syyi * tyy) + 0.5 * (qvisc - qrep)
+        if full:
+            de[i] = -(sxxi * txx + sxyi * (txy + tyx) + syyi * tyy) + 0.5 * (qvisc - qrep)
+        else:  # sigma = -P I: the work is -(P/rho^2) times the trace
+            de[i] = -sxxi * txx + 0.5 * (qvisc - qrep)
         if continuity:
             drho[i] = -rhoi * (gxx + gyy)
         if keep_grad:
