@@ -16,16 +16,17 @@ CROSS, TENSION, CUT, PARTIAL = range(4)
 NSTATS = 4
 
 
-@njit(cache=True, inline="always")
-def in_tension(criterion, i, j, nx, ny, vdotx, sig, rho, p, strength, two_d):
+@njit(cache=True)  # not inlined in numba's IR: its ``sig is None`` branch is pruned by type
+def in_tension(criterion, i, j, nx, ny, vdotx, sig, rho, p, two_d):
     """Is pair (i, j) in tension? ``n = (nx, ny)`` is the unit vector from j to i.
 
     ``normal_stress``: ``(n.sigma_i.n + n.sigma_j.n) / 2 > 0``, with ``sig = sigma/rho^2``
-    (``-P`` for a fluid); ``pressure``: ``P_i + P_j < 0``; ``separation``: ``v_ij.x_ij > 0``.
+    (``None`` for a fluid, whose normal stress is ``-P``: then as ``pressure``);
+    ``pressure``: ``P_i + P_j < 0``; ``separation``: ``v_ij.x_ij > 0``.
     """
     if criterion == SEPARATION:
         return vdotx > 0.0
-    if criterion == PRESSURE or not strength:
+    if criterion == PRESSURE or sig is None:
         return p[i] + p[j] < 0.0
     si = nx * nx * sig[i, 0, 0]
     sj = nx * nx * sig[j, 0, 0]

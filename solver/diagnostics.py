@@ -5,7 +5,7 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import SUPPORT, kernel_w
-from .neighbours import col_span, row_span
+from .neighbours import col_span, row_span, search_radius
 
 
 @njit(cache=True)
@@ -99,7 +99,7 @@ def group_pair_counts(stats, group, a, b):
 
 
 @njit(cache=True, parallel=True)
-def closest_pair_fraction(x, m, rho, h, lo, size, ncx, ncy, start, order, out):
+def closest_pair_fraction(x, m, rho, h, lo, size, ncx, ncy, start, order, hnear, out):
     """``out_i = min_j r_ij / d_ij`` over neighbours within the support, with
     ``d_ij = (d_i + d_j) / 2`` and ``d_i = (m_i / rho_i)^(1/dim)`` the local particle
     spacing: 1 on an undisturbed lattice, near 0 where particles clump in pairs; inf for
@@ -110,26 +110,24 @@ def closest_pair_fraction(x, m, rho, h, lo, size, ncx, ncy, start, order, out):
     spacing = np.empty(n)
     for i in prange(n):
         spacing[i] = (m[i] / rho[i]) ** (1.0 / dim)
-    hmax = h.max()
     for i in prange(n):
         best = np.inf  # of (r_ij / d_ij)^2: one square root per particle, not per pair
         di = spacing[i]
         xi, yi = x[i, 0], x[i, 1] if two_d else 0.0
-        reach = 0.5 * SUPPORT * (h[i] + hmax)
+        reach = search_radius(xi, yi, h[i], lo, size, ncx, ncy, hnear)
         ky0, ky1 = row_span(yi, reach, lo, size, ncy)
         for ky in range(ky0, ky1 + 1):
             kx0, kx1 = col_span(ky, xi, yi, reach, lo, size, ncx, ncy)
-            for kx in range(kx0, kx1 + 1):
-                cell = ky * ncx + kx
-                for k in range(start[cell], start[cell + 1]):
-                    j = order[k]
-                    if j == i:
-                        continue
-                    dx = xi - x[j, 0]
-                    dy = yi - x[j, 1] if two_d else 0.0
-                    r2 = dx * dx + dy * dy
-                    rs = SUPPORT * 0.5 * (h[i] + h[j])
-                    if r2 < rs * rs:
-                        dij = 0.5 * (di + spacing[j])
-                        best = min(best, r2 / (dij * dij))
+            row = ky * ncx  # a row's cells are contiguous in cell order
+            for k in range(start[row + kx0], start[row + kx1 + 1]):
+                j = order[k]
+                if j == i:
+                    continue
+                dx = xi - x[j, 0]
+                dy = yi - x[j, 1] if two_d else 0.0
+                r2 = dx * dx + dy * dy
+                rs = SUPPORT * 0.5 * (h[i] + h[j])
+                if r2 < rs * rs:
+                    dij = 0.5 * (di + spacing[j])
+                    best = min(best, r2 / (dij * dij))
         out[i] = np.sqrt(best)

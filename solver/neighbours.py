@@ -1,28 +1,43 @@
 """Cell-list neighbour search, linear in the number of particles.
 
-Particles are binned into square cells by a counting sort (O(N + cells)). A pair loop
-visits, for particle i, the cells that a disc of radius ``R_i = h_i + h_max`` about it
-reaches (every pair support ``h_i + h_j`` fits in it), row by row along the disc's chord
-(``row_span``, ``col_span``): any cell size is correct, and cells of side ``h_max``
-(half the largest support) visit about half the candidates of a 3 x 3 block of
-support-sized cells. 1D uses a single row of cells. The grid is capped at a few cells
-per particle so that a particle flung far away cannot blow up memory; cells then grow
-instead.
+Particles are binned into square cells of side ``h_max`` (half the largest support) by a
+counting sort (O(N + cells)). A pair loop visits, for particle i, the cells that a disc
+of radius ``R_i = h_i + hnear_c`` about it reaches, row by row along the disc's chord
+(``row_span``, ``col_span``; the cells of a row are contiguous in cell order, so a row
+is one range of particles), where ``hnear_c`` is the largest h in the 5 x 5 block of
+cells around i's cell c: a neighbour j (``|x_ij| < h_i + h_j <= 2 h_max``) is at most two
+cells away, so ``h_j <= hnear_c`` and every pair support fits in the disc. Where h
+varies (free surfaces, steered h) this disc is much smaller than one of radius
+``h_i + h_max``: on the seed scene, a third fewer candidates. 1D uses a single row of
+cells. The grid is capped at a few cells per particle so that a particle flung far away
+cannot blow up memory; cells then grow instead (the two-cell bound still holds).
 """
 
 import numpy as np
 from numba import njit
 
+from .kernels import SUPPORT
+
 MAX_CELLS_PER_PARTICLE = 4
 
 
-@njit(cache=True)
-def build_cells(x, support):
-    """Bin particles into cells of side >= ``support`` (any positive length). Positions
-    must be finite.
+@njit(cache=True, inline="always")
+def cell_index(xi, yi, lo, size, ncx, ncy):
+    """The cell of the point (xi, yi) (yi is ignored in 1D, where ``ncy`` is 1)."""
+    cx = min(int((xi - lo[0]) / size), ncx - 1)
+    cy = min(int((yi - lo[1]) / size), ncy - 1) if ncy > 1 else 0
+    return cy * ncx + cx
 
-    Returns ``(origin, size, ncx, ncy, start, order)``: particle ``order[start[c]:start[c+1]]``
-    lie in cell ``c = cy * ncx + cx``.
+
+@njit(cache=True)
+def build_cells(x, h):
+    """Bin particles (finite positions ``x``, smoothing lengths ``h``) into cells of side
+    ``h_max`` or more.
+
+    Returns ``(origin, size, ncx, ncy, start, order, hnear)``: particles
+    ``order[start[c]:start[c+1]]`` lie in cell ``c = cy * ncx + cx``, and ``hnear[c]`` is
+    the largest h in the 5 x 5 block of cells around c. A pair loop must use the ``h``
+    the cells were built from.
     """
     n, dim = x.shape
     lo = np.empty(2)
@@ -38,7 +53,7 @@ def build_cells(x, support):
                 lo[a] = x[i, a]
             if x[i, a] > hi[a]:
                 hi[a] = x[i, a]
-    size = support
+    size = 0.5 * SUPPORT * h.max()
     maxcells = MAX_CELLS_PER_PARTICLE * n + 16
     # the cap is tested in floating point: far-flung particles must not overflow integers
     while ((hi[0] - lo[0]) / size + 1.0) * ((hi[1] - lo[1]) / size + 1.0) > maxcells:
@@ -48,12 +63,12 @@ def build_cells(x, support):
     ncell = ncx * ncy
     cell = np.empty(n, dtype=np.int64)
     count = np.zeros(ncell + 1, dtype=np.int64)
+    hcell = np.zeros(ncell)
     for i in range(n):
-        cx = min(int((x[i, 0] - lo[0]) / size), ncx - 1)
-        cy = min(int((x[i, 1] - lo[1]) / size), ncy - 1) if dim > 1 else 0
-        c = cy * ncx + cx
+        c = cell_index(x[i, 0], x[i, 1] if dim > 1 else 0.0, lo, size, ncx, ncy)
         cell[i] = c
         count[c + 1] += 1
+        hcell[c] = max(hcell[c], h[i])
     for c in range(ncell):
         count[c + 1] += count[c]
     start = count.copy()
@@ -63,11 +78,39 @@ def build_cells(x, support):
         c = cell[i]
         order[fill[c]] = i
         fill[c] += 1
-    return lo, size, ncx, ncy, start, order
+    return lo, size, ncx, ncy, start, order, _block_max(hcell, ncx, ncy)
+
+
+@njit(cache=True)
+def _block_max(a, ncx, ncy):
+    """Largest value of ``a`` (per cell) in the 5 x 5 block around each cell (5 in 1D):
+    two passes, along rows then along columns."""
+    rows = np.empty_like(a)
+    for cy in range(ncy):
+        for cx in range(ncx):
+            m = 0.0
+            for bx in range(max(cx - 2, 0), min(cx + 2, ncx - 1) + 1):
+                m = max(m, a[cy * ncx + bx])
+            rows[cy * ncx + cx] = m
+    out = np.empty_like(a)
+    for cy in range(ncy):
+        for cx in range(ncx):
+            m = 0.0
+            for by in range(max(cy - 2, 0), min(cy + 2, ncy - 1) + 1):
+                m = max(m, rows[by * ncx + cx])
+            out[cy * ncx + cx] = m
+    return out
 
 
 #: Relative slack on search radii, so that round-off in the spans never drops a neighbour.
 _SLACK = 1.0 + 1e-12
+
+
+@njit(cache=True, inline="always")
+def search_radius(xi, yi, hi, lo, size, ncx, ncy, hnear):
+    """Radius about particle i (at xi, yi, smoothing length hi) that holds every pair
+    support ``(h_i + h_j) SUPPORT / 2`` of its neighbours."""
+    return 0.5 * SUPPORT * (hi + hnear[cell_index(xi, yi, lo, size, ncx, ncy)])
 
 
 @njit(cache=True, inline="always")

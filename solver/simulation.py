@@ -16,7 +16,7 @@ from numba import njit, prange
 from . import eos, forces, neighbours, ordering, strength
 from .artificial_stress import artificial_stress
 from .coupling import NSTATS
-from .kernels import CUBIC_SPLINE, SUPPORT, kernel_w
+from .kernels import CUBIC_SPLINE, kernel_w
 from .materials import SHEAR
 
 
@@ -198,6 +198,8 @@ class Simulation:
     #: cell order by ``_pair_pass``).
     _PAIR_INPUTS = ("x", "v", "m", "rho", "h", "p", "c", "sig", "group", "damage", "R")
     _PAIR_OUTPUTS = ("dv", "drho", "de", "grad", "nn", "mumax", "stats")
+    #: Those the pair loop takes as ``None`` when the scene lacks them (compiled out).
+    _OPTIONAL = ("sig", "group", "damage", "R", "grad")
 
     def __init__(self, state, table, numerics, factors=None):
         """``factors[a, b]`` is the disconnect factor of groups a and b (``numerics.objects``)."""
@@ -219,31 +221,32 @@ class Simulation:
         self._sig = np.zeros_like(state.S)
         self._c = np.zeros_like(state.csq)
         self._rho_sum = np.zeros_like(state.rho)
-        self.links = (state.group, self.factors, state.damage, self.num.objects,
-                      self.num.cut_damaged, self.num.criterion)
+        self.coupling = (self.factors, self.num.objects, self.num.criterion)
         self._half = {k: np.empty_like(getattr(state, k)) for k in self._integrated()}
         self._no_plastic = np.zeros(0)
         n, dim = state.x.shape
         num = self.num
         self._R = np.zeros((n if num.stress_epsilon > 0.0 else 0, dim, dim))
-        self.astress = (self._R, float(num.stress_n),
-                        kernel_w(num.kernel, 1.0 / num.h_inp, 1.0, dim))
-        self._identity = np.arange(n)
+        self.astress = (float(num.stress_n), kernel_w(num.kernel, 1.0 / num.h_inp, 1.0, dim))
         self._sorted = {}  # cell-ordered copies of the pair loop's arrays, by name
 
     def _array(self, name):
+        """A per-particle array of the pair loops by name; None for physics not in use."""
         own = {"c": self._c, "sig": self._sig, "R": self._R}
-        return own[name] if name in own else getattr(self.state, name)
+        a = own[name] if name in own else getattr(self.state, name)
+        if name == "damage" and not self.num.cut_damaged:
+            return None
+        return None if name in self._OPTIONAL and a.shape[0] == 0 else a
 
     def _pair_pass(self, cells):
         """``pair_rates`` on cell-ordered copies of its inputs (``ordering.py``)."""
         s, num = self.state, self.num
         n = len(s.m)
-        lo, size, ncx, ncy, start, order = cells
+        lo, size, ncx, ncy, start, order, hnear = cells
         view = {}
         for name in (*self._PAIR_INPUTS, *self._PAIR_OUTPUTS):
             a = self._array(name)
-            if ordering.rows(a, n) is None:
+            if a is None or ordering.rows(a, n) is None:
                 view[name] = a
                 continue
             if name not in self._sorted:
@@ -251,18 +254,17 @@ class Simulation:
             view[name] = self._sorted[name]
             if name in self._PAIR_INPUTS:
                 ordering.gather(a.reshape(n, -1), order, view[name].reshape(n, -1))
-        links = (view["group"], *self.links[1:2], view["damage"], *self.links[3:])
-        astress = (view["R"], *self.astress[1:])
         continuity = not num.sum_density
         forces.pair_rates(view["x"], view["v"], view["m"], view["rho"], view["h"], view["p"],
-                          view["c"], view["sig"], s.strength, continuity, num.kernel,
-                          num.alpha, num.beta, num.eps, lo, size, ncx, ncy, start,
-                          self._identity, links, astress, view["dv"], view["drho"], view["de"],
-                          view["grad"], view["nn"], view["mumax"], view["stats"])
+                          view["c"], view["sig"], view["R"], view["group"], view["damage"],
+                          continuity, num.kernel, num.alpha, num.beta, num.eps, lo, size, ncx,
+                          ncy, start, hnear, self.coupling, self.astress, view["dv"],
+                          view["drho"], view["de"], view["grad"], view["nn"], view["mumax"],
+                          view["stats"])
         for name in self._PAIR_OUTPUTS:
-            a = self._array(name)
             if name in self._sorted and not (name == "drho" and not continuity):
-                ordering.scatter(view[name].reshape(n, -1), order, a.reshape(n, -1))
+                ordering.scatter(view[name].reshape(n, -1), order,
+                                 self._array(name).reshape(n, -1))
 
     def resume(self, state):
         """Continue from a state saved between steps (its rates are part of it)."""
@@ -281,12 +283,13 @@ class Simulation:
 
     def _cells(self):
         """Cells of side h_max, half the largest support (see ``neighbours.py``)."""
-        return neighbours.build_cells(self.state.x, 0.5 * SUPPORT * self.state.h.max())
+        return neighbours.build_cells(self.state.x, self.state.h)
 
     def _kernel_sum(self, cells=None):
         s = self.state
-        forces.kernel_sum(s.x, s.v, s.m, s.h, s.rho, s.p, self._sig, s.strength, self.num.kernel,
-                          *(cells or self._cells()), self.links, self._rho_sum, s.nn)
+        forces.kernel_sum(s.x, s.v, s.m, s.h, s.rho, s.p, self._array("sig"),
+                          self._array("group"), self._array("damage"), self.num.kernel,
+                          *(cells or self._cells()), self.coupling, self._rho_sum, s.nn)
 
     def initialise(self):
         """Settle h (for ``average_nn``), evaluate the rates at t = 0 and the first dt."""
@@ -306,7 +309,7 @@ class Simulation:
             _smoothing_from_density(s.m, s.rho, num.h_inp, num.dim, s.h)
         clock = self.timers is not None
         t0 = time.perf_counter() if clock else 0.0
-        cells = self.cells = self._cells()  # kept: they match x until the next drift
+        cells = self._cells()
         if clock:
             t0 = self._lap("neighbours", t0)
         if num.sum_density:

@@ -21,6 +21,7 @@ way, so a stable run says how close it came.
 import numpy as np
 
 from solver.diagnostics import closest_pair_fraction
+from solver.neighbours import build_cells
 
 #: Every criterion a case is classified by, in the order of the stability map.
 CRITERIA = ("non_finite", "runaway", "dt_collapse", "eos_singularity", "energy", "clumping")
@@ -63,7 +64,8 @@ class StabilityMonitor:
         if error > self.energy_tolerance:
             sim.stop("energy", f"energy error {error:.3g} > tolerance {self.energy_tolerance:g}")
         if self.min_distance > 0.0 and len(s.m) > 1:
-            closest_pair_fraction(s.x, s.m, s.rho, s.h, *sim.cells, self._fraction)
+            cells = build_cells(s.x, s.h)  # h may have moved since the last pair pass
+            closest_pair_fraction(s.x, s.m, s.rho, s.h, *cells, self._fraction)
             self.closest = min(self.closest, float(self._fraction.min()))
             clumped = np.count_nonzero(self._fraction < self.min_distance) / len(s.m)
             self.max_clumped = max(self.max_clumped, clumped)

@@ -73,9 +73,9 @@ def test_pair_weight_and_tension_are_symmetric():
         vdotx = rng.normal()
         gi, gj = rng.integers(-1, 3, 2)
         for criterion in (NORMAL_STRESS, PRESSURE, SEPARATION):
-            for strength in (True, False):
-                t_ij = in_tension(criterion, i, j, nx, ny, vdotx, sig, rho, p, strength, True)
-                t_ji = in_tension(criterion, j, i, -nx, -ny, vdotx, sig, rho, p, strength, True)
+            for stress in (sig, None):  # a solid; a fluid (no deviator)
+                t_ij = in_tension(criterion, i, j, nx, ny, vdotx, stress, rho, p, True)
+                t_ji = in_tension(criterion, j, i, -nx, -ny, vdotx, stress, rho, p, True)
                 assert t_ij == t_ji
                 for failed in (False, True):
                     assert pair_weight(t_ij, gi, gj, factors, True, failed) == pair_weight(

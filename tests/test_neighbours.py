@@ -34,20 +34,19 @@ def brute_force(x, h):
 
 def cell_counts(x, h):
     x = np.ascontiguousarray(x, dtype=np.float64)
-    cells = build_cells(x, SUPPORT * h.max())
+    cells = build_cells(x, h)
     nn = np.full(len(x), -1, dtype=np.int64)
     n = len(x)
-    links = (np.zeros(0, np.int64), np.zeros((1, 1)), np.zeros(0), False, False, 0)
-    kernel_sum(x, np.zeros_like(x), np.ones(n), h, np.ones(n), np.zeros(n),
-               np.zeros((0, x.shape[1], x.shape[1])), False, CUBIC_SPLINE, *cells, links,
-               np.empty(n), nn)
+    kernel_sum(x, np.zeros_like(x), np.ones(n), h, np.ones(n), np.zeros(n), None, None, None,
+               CUBIC_SPLINE, *cells, (np.zeros((1, 1)), False, 0), np.empty(n), nn)
     return nn, cells
 
 
-def _check_cells(x, cells, support):
-    lo, size, ncx, ncy, start, order = cells
+def _check_cells(x, cells, h):
+    lo, size, ncx, ncy, start, order, hnear = cells
     n = len(x)
-    assert size >= support
+    assert size >= h.max()  # cells of side h_max or larger
+    assert hnear.max() == h.max() and np.all(hnear >= 0.0)
     assert ncx * ncy <= MAX_CELLS_PER_PARTICLE * n + 16
     assert start[0] == 0 and start[-1] == n and np.all(np.diff(start) >= 0)
     assert np.array_equal(np.sort(order), np.arange(n))  # every particle binned once
@@ -61,7 +60,7 @@ def test_random_particles(dim, seed):
     x = rng.uniform(-1.0, 2.0, size=(n, dim))
     h = rng.uniform(0.05, 0.2, n) if dim == 2 else rng.uniform(0.004, 0.03, n)
     nn, cells = cell_counts(x, h)
-    _check_cells(x, cells, SUPPORT * h.max())
+    _check_cells(x, cells, h)
     expected = brute_force(x, h)
     assert np.array_equal(nn, expected)
     assert expected.max() > 3  # the sets are dense enough to test something
@@ -79,9 +78,8 @@ def test_far_particles_force_the_cell_cap(dim):
     x[2] = x[0] + 0.25 * SUPPORT * h[2]
     x[3, 0] = 7.0e3
     nn, cells = cell_counts(x, h)
-    support = SUPPORT * h.max()
-    _check_cells(x, cells, support)
-    assert cells[1] > 100 * support  # the cap made the cells grow
+    _check_cells(x, cells, h)
+    assert cells[1] > 100 * h.max()  # the cap made the cells grow
     expected = brute_force(x, h)
     assert np.array_equal(nn, expected)
     assert expected[0] == expected[2] == 1
@@ -126,7 +124,7 @@ def test_very_far_particle_in_both_directions():
     h = np.full(50, 0.15)
     x[5] = 1.0e9
     nn, cells = cell_counts(x, h)
-    _check_cells(x, cells, SUPPORT * h.max())
+    _check_cells(x, cells, h)
     assert np.array_equal(nn, brute_force(x, h))
 
 
@@ -141,7 +139,7 @@ def test_astronomically_far_particle_does_not_crash_the_interpreter():
         "x = np.random.default_rng(0).uniform(0, 1, (50, 2))\n"
         "x[0, 0] = 1e30\n"
         "try:\n"
-        "    build_cells(x, 0.1)\n"
+        "    build_cells(x, np.full(50, 0.05))\n"
         "except Exception:\n"
         "    pass\n"
     )
@@ -149,15 +147,17 @@ def test_astronomically_far_particle_does_not_crash_the_interpreter():
     assert proc.returncode == 0, proc.returncode
 
 
-def test_cell_ordered_pair_pass_is_bit_identical_to_the_direct_one():
-    """The pair loop on cell-ordered copies (solver/ordering.py) gives the same rates, to
-    the last bit, as on the particles in their own order: every particle sees its
-    neighbours in the same sequence."""
+def test_rates_do_not_depend_on_how_the_particles_are_numbered():
+    """The pair pass (cells, cell-ordered copies, the loop, the scatter back) gives every
+    particle the same rates whatever its index: the seed scene with two groups, a partial
+    disconnect and disturbed velocities and densities (so that every term and the tension
+    test act), evaluated as built and with its particles shuffled. Equal to round-off
+    (a shuffle changes the order in which a cell's particles are summed); the neighbour
+    and group pair counts exactly."""
     import sphstudy
     from pathlib import Path
 
-    from solver import forces
-    from solver.simulation import Simulation
+    from solver.simulation import Simulation, State
     from sphstudy.scene import build_scene
 
     seed = Path(__file__).resolve().parents[1] / "studies" / "seed_scene.yaml"
@@ -165,17 +165,25 @@ def test_cell_ordered_pair_pass_is_bit_identical_to_the_direct_one():
     data["particles"] = {"nparticles": 800}
     data["coupling"] = {"mode": "partial", "factor": 0.5}
     scene = build_scene(sphstudy.parse_spec(data))
-    sim = Simulation(scene.state, scene.table, scene.numerics, scene.factors)
-    sim.initialise()
-    for _ in range(40):  # let the plate move and the lattice deform
-        sim.step()
-    s, num = sim.state, sim.num
-    sim._pair_pass(sim.cells)  # both passes on the same inputs: the state as it is now
-    direct = {k: np.zeros_like(getattr(s, k)) for k in ("dv", "drho", "de", "grad", "nn",
-                                                         "mumax", "stats")}
-    forces.pair_rates(s.x, s.v, s.m, s.rho, s.h, s.p, sim._c, sim._sig, s.strength, True,
-                      num.kernel, num.alpha, num.beta, num.eps, *sim.cells, sim.links,
-                      sim.astress, *direct.values())
-    for name, values in direct.items():
-        assert np.array_equal(values, getattr(s, name)), name
-    assert not np.array_equal(sim.cells[-1], np.arange(len(s.m)))  # the order is not trivial
+    s = scene.state
+    n = len(s.m)
+    rng = np.random.default_rng(7)
+    s.v += rng.normal(scale=0.05 * np.abs(s.v).max(), size=s.v.shape)  # compression, tension
+    s.rho *= 1.0 + 0.02 * rng.standard_normal(n)
+    perm = rng.permutation(n)
+    shuffled = State.from_dict({k: (v[perm] if isinstance(v, np.ndarray) and v.shape[:1] == (n,)
+                                    else v) for k, v in s.to_dict().items()})
+    rates = ("dv", "drho", "de", "grad", "mumax")
+    out = []
+    for state in (s, shuffled):
+        sim = Simulation(state, scene.table, scene.numerics, scene.factors)
+        sim.evaluate()
+        out.append(sim.state)
+    inverse = np.argsort(perm)
+    for name in rates:
+        a, b = getattr(out[0], name), getattr(out[1], name)[inverse]
+        assert np.abs(a).max() > 0.0, name
+        np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * np.abs(a).max(), err_msg=name)
+    for name in ("nn", "stats"):
+        assert np.array_equal(getattr(out[1], name)[inverse], getattr(out[0], name)), name
+    assert out[0].stats[..., 1].sum() > 0  # cross-group pairs in tension were tested

@@ -12,7 +12,7 @@ import pytest
 
 import sphstudy
 from solver import artificial_stress, neighbours
-from solver.kernels import CUBIC_SPLINE, SUPPORT, WENDLAND_C2, kernel_w
+from solver.kernels import CUBIC_SPLINE, WENDLAND_C2, kernel_w
 from solver.simulation import Numerics, Simulation, State
 from solver.materials import material_row
 from sphstudy.scene import build_scene
@@ -157,10 +157,10 @@ def test_clumping_measure_is_one_on_a_lattice_and_zero_for_a_coincident_pair():
     x = np.stack(np.meshgrid(g, g, indexing="ij"), -1).reshape(-1, 2)
     m, rho, h = np.full(100, 0.02), np.full(100, 2.0), np.full(100, 0.15)  # (m/rho)^(1/2) = 0.1
     out = np.empty(100)
-    closest_pair_fraction(x, m, rho, h, *neighbours.build_cells(x, SUPPORT * 0.15), out)
+    closest_pair_fraction(x, m, rho, h, *neighbours.build_cells(x, h), out)
     np.testing.assert_allclose(out, 1.0, rtol=1e-12)
     x[1] = x[0] + [0.0, 1e-3]
-    closest_pair_fraction(x, m, rho, h, *neighbours.build_cells(x, SUPPORT * 0.15), out)
+    closest_pair_fraction(x, m, rho, h, *neighbours.build_cells(x, h), out)
     assert out[0] == pytest.approx(0.01) and out[1] == pytest.approx(0.01)
 
 

@@ -209,16 +209,19 @@ def _lattice_moment(h_over_dx):
     return -acc
 
 
-NO_REPULSION = (np.zeros((0, 2, 2)), 4.0, 1.0)  # artificial stress off
-
-
 def _sph_gradient(x, v, m, rho, h, grad, work):
+    """The solver's velocity gradient: ``pair_rates`` on the particles in cell order."""
     p, csq, sig, dv, drho, de, nn, mumax = work
-    cells = neighbours.build_cells(x, SUPPORT * h.max())
-    links = (np.zeros(0, np.int64), np.zeros((1, 1)), NO_DAMAGE, False, False, 0)
+    lo, size, ncx, ncy, start, order, hnear = neighbours.build_cells(x, h)
     stats = np.zeros((0, 1, 4), dtype=np.int32)
-    forces.pair_rates(x, v, m, rho, h, p, np.sqrt(csq), sig, True, True, CUBIC_SPLINE, 1.0, 2.0,
-                      0.01, *cells, links, NO_REPULSION, dv, drho, de, grad, nn, mumax, stats)
+    in_order = np.empty_like(grad)
+    # no artificial stress, groups or damage: those arguments are None
+    forces.pair_rates(x[order], v[order], m[order], rho[order], h[order], p[order],
+                      np.sqrt(csq[order]), sig[order], None, None, None, True, CUBIC_SPLINE,
+                      1.0, 2.0, 0.01, lo, size, ncx, ncy, start, hnear,
+                      (np.zeros((1, 1)), False, 0), (4.0, 1.0), dv, drho, de, in_order, nn,
+                      mumax, stats)
+    grad[order] = in_order
 
 
 def test_rigid_rotation_is_objective():
