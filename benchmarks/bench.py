@@ -1,11 +1,13 @@
 """Speed and memory of the solver on the seed scene's physics, with medians of repeats.
 
 For each particle count (about 3k, 30k, 300k by default) and thread count (1 and 2) it
-runs, in a fresh process, the seed scene (iron cone on iron cylinder struck by an
-aluminium plate; strength, two groups, partial disconnect 0.5) and the same particles as
-a fluid without groups, for a fixed number of steps, and prints particle-steps/s, pair
-evaluations/s, mean neighbours, seconds per step by phase (neighbour search, pair loop,
-point-wise update, output), peak memory per particle, and, once, the compile time on an
+runs the seed scene (iron cone on iron cylinder struck by an aluminium plate; strength,
+two groups, partial disconnect 0.5) and the same particles as a fluid without groups,
+for a fixed number of steps from the start (the plate entering contact), each repeat in
+a fresh process with the two scenes alternating, and prints medians over the repeats of
+particle-steps/s, pair evaluations/s, mean neighbours, seconds per step by phase
+(neighbour search, pair loop, point-wise update, output) and peak memory per particle,
+then the ratios the performance targets are stated in; once, the compile time on an
 empty numba cache and the start-up time after it. Not part of the test suite.
 
 Usage: ``python benchmarks/bench.py [--sizes 3000 30000 300000] [--threads 1 2]
@@ -15,6 +17,7 @@ Usage: ``python benchmarks/bench.py [--sizes 3000 30000 300000] [--threads 1 2]
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import platform
@@ -143,6 +146,35 @@ def startup(cache_dir: str) -> float:
     return float(done.stdout.split()[-1])
 
 
+def _median_run(runs: list[dict]) -> dict:
+    """Figure by figure, the median over runs of one scene made in separate processes."""
+    out = dict(runs[0])
+    for key in ("particle_steps_per_s", "pairs_per_s", "mean_neighbours", "s_per_step",
+                "peak_rss_mb", "rss_before_scene_mb", "bytes_per_particle"):
+        out[key] = float(np.median([r[key] for r in runs]))
+    out["phases_s_per_step"] = {
+        p: float(np.median([r["phases_s_per_step"][p] for r in runs])) for p in PHASES}
+    out["repeats"] = len(runs)
+    return out
+
+
+def _print_ratios(results: list[dict], args) -> None:
+    """The ratios the performance targets are stated in, from the table's rows."""
+    def row(n, threads, fluid):
+        return next((r for r in results if r["n"] == n and r["threads"] == threads
+                     and r["fluid"] == fluid), None)
+    ns = sorted({r["n"] for r in results})
+    for a, b in itertools.pairwise(ns):
+        for threads in args.threads:
+            ra, rb = row(a, threads, False), row(b, threads, False)
+            print(f"cost per particle-step at {b} / at {a}, {threads} thread(s), solid: "
+                  f"{ra['particle_steps_per_s'] / rb['particle_steps_per_s']:.2f}")
+    if 1 in args.threads and 2 in args.threads:
+        for n in ns:
+            print(f"2 threads / 1 thread at {n}, solid: "
+                  f"{row(n, 2, False)['particle_steps_per_s'] / row(n, 1, False)['particle_steps_per_s']:.2f}")
+
+
 def steps_for(n: int) -> int:
     return max(3, int(round(3.0e6 / n)))
 
@@ -172,8 +204,14 @@ def main() -> None:
     print(header)
     for n in args.sizes:
         for threads in args.threads:
+            # the two scenes alternate, a fresh process each time, so that a slow spell of
+            # a shared machine falls on both; the figures are medians over the processes
+            runs = {False: [], True: []}
+            for _ in range(args.repeats):
+                for fluid in (False, True):
+                    runs[fluid].append(_run_worker(n, threads, steps_for(n), 1, fluid))
             for fluid in (False, True):
-                r = _run_worker(n, threads, steps_for(n), args.repeats, fluid)
+                r = _median_run(runs[fluid])
                 results.append(r)
                 phases = " ".join(f"{r['phases_s_per_step'][p]:10.2e}" for p in PHASES)
                 scene = "fluid, no grp" if fluid else "solid+disconn"
@@ -181,6 +219,10 @@ def main() -> None:
                       f"{r['pairs_per_s']:9.3g} {r['mean_neighbours']:5.1f} "
                       f"{r['s_per_step']:8.2e} {phases} {r['bytes_per_particle']:10.0f}",
                       flush=True)
+            solid, fluid = results[-2], results[-1]
+            print(f"{'':9} {threads:3d} fluid per particle-step {fluid['s_per_step'] / solid['s_per_step']:.3f} "
+                  f"of solid (processes alternating, medians of {args.repeats})", flush=True)
+    _print_ratios(results, args)
     if args.json:
         args.json.write_text(json.dumps({"machine": machine(), "startup_cold_s": cold,
                                          "startup_warm_s": warm, "runs": results}, indent=1))

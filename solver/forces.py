@@ -36,10 +36,12 @@ from .neighbours import col_span, row_span, search_radius
 
 @njit(cache=True, parallel=True)
 def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
-               alpha, beta, eps, lo, size, ncx, ncy, start, hnear, coupling, astress,
+               alpha, beta, eps, lo, size, ncx, ncy, start, order, hnear, coupling, astress,
                dv, drho, de, grad, nn, mumax, stats):
-    """Fill the rates of all particles, which must be in cell order: the particles of
-    cell c are ``start[c]`` to ``start[c + 1] - 1`` (``ordering.py`` puts them so).
+    """Fill the rates of all particles. The inputs are in cell order (particles
+    ``start[c]`` to ``start[c + 1] - 1`` lie in cell c; ``ordering.py`` puts them so); the
+    rates of the a-th are written to row ``order[a]``, its row in the particles' own order
+    (a permutation: each iteration writes rows no other does).
 
     ``c`` is the bulk sound speed (for the viscosity). ``sig`` is ``sigma / rho^2`` per
     particle (N, dim, dim), or ``None`` for a fluid (the stress is ``-P I``). ``grad``
@@ -55,10 +57,11 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
     factors, objects, criterion = coupling
     an, w_dp = astress
     for i in prange(n):
+        o = order[i]
         gi = -1
         if group is not None:
             gi = group[i]
-            stats[i, :, :] = 0
+            stats[o, :, :] = 0
         xi = x[i, 0]
         yi = x[i, 1] if two_d else 0.0
         vxi = v[i, 0]
@@ -135,13 +138,13 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
                         w = pair_weight(tense, gi, gj, factors, objects, failed)
                         mj *= w
                         if cross:
-                            stats[i, gj, CROSS] += 1
+                            stats[o, gj, CROSS] += 1
                             if tense:
-                                stats[i, gj, TENSION] += 1
+                                stats[o, gj, TENSION] += 1
                             if w == 0.0:
-                                stats[i, gj, CUT] += 1
+                                stats[o, gj, CUT] += 1
                             elif w != 1.0:
-                                stats[i, gj, PARTIAL] += 1
+                                stats[o, gj, PARTIAL] += 1
                 if sig is not None:
                     sxx = sxxi + sig[j, 0, 0]
                     sxy = sxyi + (sig[j, 0, 1] if two_d else 0.0)
@@ -180,23 +183,23 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
                 else:  # a fluid needs only the traces, held in txx and gxx
                     txx += mj * vg
                     gxx -= vj * vg
-        dv[i, 0] = ax
+        dv[o, 0] = ax
         if two_d:
-            dv[i, 1] = ay
+            dv[o, 1] = ay
         if sig is not None or grad is not None:
-            de[i] = -(sxxi * txx + sxyi * (txy + tyx) + syyi * tyy) + 0.5 * (qvisc - qrep)
+            de[o] = -(sxxi * txx + sxyi * (txy + tyx) + syyi * tyy) + 0.5 * (qvisc - qrep)
         else:  # sigma = -P I: the work is -(P/rho^2) times the trace
-            de[i] = -sxxi * txx + 0.5 * (qvisc - qrep)
+            de[o] = -sxxi * txx + 0.5 * (qvisc - qrep)
         if continuity:
-            drho[i] = -rhoi * (gxx + gyy)
+            drho[o] = -rhoi * (gxx + gyy)
         if grad is not None:
-            grad[i, 0, 0] = gxx
+            grad[o, 0, 0] = gxx
             if two_d:
-                grad[i, 0, 1] = gxy
-                grad[i, 1, 0] = gyx
-                grad[i, 1, 1] = gyy
-        nn[i] = count
-        mumax[i] = mmax
+                grad[o, 0, 1] = gxy
+                grad[o, 1, 0] = gyx
+                grad[o, 1, 1] = gyy
+        nn[o] = count
+        mumax[o] = mmax
 
 
 @njit(cache=True, parallel=True)

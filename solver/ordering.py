@@ -3,10 +3,9 @@
 The pair loop reads every neighbour's position, velocity, density, stress, ... In the
 particles' own order, neighbours are scattered through memory once a body deforms; in
 the cell list's order, the particles of a cell, and of its neighbouring cells along a
-row, are adjacent. ``gather`` copies the inputs into cell order (O(N)), the pair loop
-runs on the copies with the identity as its cell order, and ``scatter`` puts the rates
-back. Each particle sees its neighbours in the same sequence as without the copies, so
-the rates are the same to the last bit.
+row, are adjacent. ``gather`` copies the inputs into cell order (O(N)); the pair loop
+runs on the copies and writes each particle's rates to its row in the particles' own
+order. Each particle sees its neighbours in the cell list's sequence either way.
 """
 
 from numba import njit, prange
@@ -19,15 +18,6 @@ def gather(src, order, dst):
         i = order[a]
         for k in range(src.shape[1]):
             dst[a, k] = src[i, k]
-
-
-@njit(cache=True, parallel=True)
-def scatter(src, order, dst):
-    """``dst[order[a]] = src[a]`` for (N, k) arrays."""
-    for a in prange(order.shape[0]):
-        i = order[a]
-        for k in range(src.shape[1]):
-            dst[i, k] = src[a, k]
 
 
 def rows(a, n):

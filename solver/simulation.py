@@ -168,10 +168,16 @@ def _scan(x, v, rho, e, h, csq, mat, table, mumax, dv, alpha, beta, cfl, cf):
     return dt, np.sqrt(vmax2), bad
 
 
+@njit(cache=True, inline="always")
+def _root(x, dim):
+    """``x ** (1 / dim)`` for dim 1 or 2 (a square root is several times faster than a power)."""
+    return x if dim == 1 else np.sqrt(x)
+
+
 @njit(cache=True, parallel=True)
 def _smoothing_from_density(m, rho, h_inp, dim, h):
     for i in prange(m.shape[0]):
-        h[i] = h_inp * (m[i] / rho[i]) ** (1.0 / dim)
+        h[i] = h_inp * _root(m[i] / rho[i], dim)
 
 
 #: ``average_nn`` keeps h within these multiples of the density law ``h_inp (m/rho)^(1/d)``,
@@ -185,19 +191,17 @@ def _steer_smoothing(nn, target, m, rho, h_inp, dim, h):
     and within ``STEER_BOUNDS`` of the density law."""
     lo, hi = STEER_BOUNDS
     for i in prange(h.shape[0]):
-        ratio = (target / max(nn[i], 1)) ** (1.0 / dim)
+        ratio = _root(target / max(nn[i], 1), dim)
         hn = h[i] * min(max(1.0 + 0.5 * (ratio - 1.0), 0.9), 1.1)
-        h_rho = h_inp * (m[i] / rho[i]) ** (1.0 / dim)
+        h_rho = h_inp * _root(m[i] / rho[i], dim)
         h[i] = min(max(hn, lo * h_rho), hi * h_rho)
 
 
 class Simulation:
     """Advances a :class:`State` under the equations of MODEL.md sections 2-4 and 7."""
 
-    #: What the pair loop reads and writes per particle (gathered into, scattered from,
-    #: cell order by ``_pair_pass``).
+    #: What the pair loop reads per particle (gathered into cell order by ``_pair_pass``).
     _PAIR_INPUTS = ("x", "v", "m", "rho", "h", "p", "c", "sig", "group", "damage", "R")
-    _PAIR_OUTPUTS = ("dv", "drho", "de", "grad", "nn", "mumax", "stats")
     #: Those the pair loop takes as ``None`` when the scene lacks them (compiled out).
     _OPTIONAL = ("sig", "group", "damage", "R", "grad")
 
@@ -228,7 +232,7 @@ class Simulation:
         num = self.num
         self._R = np.zeros((n if num.stress_epsilon > 0.0 else 0, dim, dim))
         self.astress = (float(num.stress_n), kernel_w(num.kernel, 1.0 / num.h_inp, 1.0, dim))
-        self._sorted = {}  # cell-ordered copies of the pair loop's arrays, by name
+        self._sorted = {}  # cell-ordered copies of the pair loop's inputs, by name
 
     def _array(self, name):
         """A per-particle array of the pair loops by name; None for physics not in use."""
@@ -239,12 +243,12 @@ class Simulation:
         return None if name in self._OPTIONAL and a.shape[0] == 0 else a
 
     def _pair_pass(self, cells):
-        """``pair_rates`` on cell-ordered copies of its inputs (``ordering.py``)."""
-        s, num = self.state, self.num
-        n = len(s.m)
-        lo, size, ncx, ncy, start, order, hnear = cells
+        """``pair_rates`` on cell-ordered copies of its inputs (``ordering.py``); it writes
+        the rates straight into the state's arrays."""
+        n = len(self.state.m)
+        order = cells[5]
         view = {}
-        for name in (*self._PAIR_INPUTS, *self._PAIR_OUTPUTS):
+        for name in self._PAIR_INPUTS:
             a = self._array(name)
             if a is None or ordering.rows(a, n) is None:
                 view[name] = a
@@ -252,19 +256,13 @@ class Simulation:
             if name not in self._sorted:
                 self._sorted[name] = np.empty_like(a)
             view[name] = self._sorted[name]
-            if name in self._PAIR_INPUTS:
-                ordering.gather(a.reshape(n, -1), order, view[name].reshape(n, -1))
-        continuity = not num.sum_density
+            ordering.gather(a.reshape(n, -1), order, view[name].reshape(n, -1))
+        s, num = self.state, self.num
         forces.pair_rates(view["x"], view["v"], view["m"], view["rho"], view["h"], view["p"],
                           view["c"], view["sig"], view["R"], view["group"], view["damage"],
-                          continuity, num.kernel, num.alpha, num.beta, num.eps, lo, size, ncx,
-                          ncy, start, hnear, self.coupling, self.astress, view["dv"],
-                          view["drho"], view["de"], view["grad"], view["nn"], view["mumax"],
-                          view["stats"])
-        for name in self._PAIR_OUTPUTS:
-            if name in self._sorted and not (name == "drho" and not continuity):
-                ordering.scatter(view[name].reshape(n, -1), order,
-                                 self._array(name).reshape(n, -1))
+                          not num.sum_density, num.kernel, num.alpha, num.beta, num.eps,
+                          *cells, self.coupling, self.astress, s.dv, s.drho, s.de,
+                          self._array("grad"), s.nn, s.mumax, s.stats)
 
     def resume(self, state):
         """Continue from a state saved between steps (its rates are part of it)."""

@@ -148,7 +148,7 @@ def test_astronomically_far_particle_does_not_crash_the_interpreter():
 
 
 def test_rates_do_not_depend_on_how_the_particles_are_numbered():
-    """The pair pass (cells, cell-ordered copies, the loop, the scatter back) gives every
+    """The pair pass (cells, cell-ordered copies, the loop writing back by index) gives every
     particle the same rates whatever its index: the seed scene with two groups, a partial
     disconnect and disturbed velocities and densities (so that every term and the tension
     test act), evaluated as built and with its particles shuffled. Equal to round-off

@@ -212,16 +212,14 @@ def _lattice_moment(h_over_dx):
 def _sph_gradient(x, v, m, rho, h, grad, work):
     """The solver's velocity gradient: ``pair_rates`` on the particles in cell order."""
     p, csq, sig, dv, drho, de, nn, mumax = work
-    lo, size, ncx, ncy, start, order, hnear = neighbours.build_cells(x, h)
+    cells = neighbours.build_cells(x, h)
+    order = cells[5]
     stats = np.zeros((0, 1, 4), dtype=np.int32)
-    in_order = np.empty_like(grad)
     # no artificial stress, groups or damage: those arguments are None
     forces.pair_rates(x[order], v[order], m[order], rho[order], h[order], p[order],
                       np.sqrt(csq[order]), sig[order], None, None, None, True, CUBIC_SPLINE,
-                      1.0, 2.0, 0.01, lo, size, ncx, ncy, start, hnear,
-                      (np.zeros((1, 1)), False, 0), (4.0, 1.0), dv, drho, de, in_order, nn,
-                      mumax, stats)
-    grad[order] = in_order
+                      1.0, 2.0, 0.01, *cells, (np.zeros((1, 1)), False, 0), (4.0, 1.0), dv,
+                      drho, de, grad, nn, mumax, stats)
 
 
 def test_rigid_rotation_is_objective():
