@@ -111,6 +111,7 @@ def closest_pair_fraction(x, m, rho, h, lo, size, ncx, ncy, start, order, hnear,
     for i in prange(n):
         spacing[i] = (m[i] / rho[i]) ** (1.0 / dim)
     for i in prange(n):
+        ui = np.uint64(i)
         best = np.inf  # of (r_ij / d_ij)^2: one square root per particle, not per pair
         di = spacing[i]
         xi, yi = x[i, 0], x[i, 1] if two_d else 0.0
@@ -120,8 +121,8 @@ def closest_pair_fraction(x, m, rho, h, lo, size, ncx, ncy, start, order, hnear,
             kx0, kx1 = col_span(ky, xi, yi, reach, lo, size, ncx, ncy)
             row = ky * ncx  # a row's cells are contiguous in cell order
             for k in range(start[row + kx0], start[row + kx1 + 1]):
-                j = order[k]
-                if j == i:
+                j = np.uint64(order[k])  # unsigned: no wraparound on the loads (pair_rates)
+                if j == ui:
                     continue
                 dx = xi - x[j, 0]
                 dy = yi - x[j, 1] if two_d else 0.0

@@ -49,15 +49,16 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
     dW_ij/dx_i^b``. ``drho`` is written only when ``continuity``. ``stats[i, b]`` (read
     only with ``group``) counts i's neighbours in group b: all, in tension, cut (w = 0),
     partial (w != 0, 1). ``R`` is the artificial stress of ``artificial_stress.py`` and
-    ``astress = (n, w_dp)`` its exponent and ``W(1/h_inp, 1)``, the kernel at one
-    spacing for unit h.
+    ``astress = (n, 1 / w_dp)`` its exponent and the inverse of ``W(1/h_inp, 1)``,
+    the kernel at one spacing for unit h.
     """
     n, dim = x.shape
     two_d = dim > 1
     factors, objects, criterion = coupling
-    an, w_dp = astress
+    an, iw_dp = astress
     for i in prange(n):
         o = order[i]
+        ui = np.uint64(i)
         gi = -1
         if group is not None:
             gi = group[i]
@@ -77,6 +78,10 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
             sxxi = -p[i] / (rhoi * rhoi)
             sxyi = 0.0
             syyi = sxxi
+        if R is not None:
+            rxxi = R[i, 0, 0]
+            rxyi = R[i, 0, 1] if two_d else 0.0
+            ryyi = R[i, 1, 1] if two_d else 0.0
         ax = 0.0
         ay = 0.0
         txx = 0.0
@@ -96,8 +101,9 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
         for ky in range(ky0, ky1 + 1):
             kx0, kx1 = col_span(ky, xi, yi, reach, lo, size, ncx, ncy)
             row = ky * ncx  # a row's cells are contiguous in cell order
-            for j in range(start[row + kx0], start[row + kx1 + 1]):
-                if j == i:
+            # j unsigned: numba then drops the negative-index wraparound from each load
+            for j in range(np.uint64(start[row + kx0]), np.uint64(start[row + kx1 + 1])):
+                if j == ui:
                     continue
                 dx = xi - x[j, 0]
                 dy = yi - x[j, 1] if two_d else 0.0
@@ -155,12 +161,11 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
                     sxy = 0.0
                     syy = sxx
                 if R is not None:
-                    hd = hij if dim == 1 else hij * hij
-                    f = kernel_wq(kernel, q, ih, dim) * hd / w_dp
+                    f = kernel_wq(kernel, q, 1.0, dim) * iw_dp  # W_ij / W(dp), a function of q
                     fn = (f * f) * (f * f) if an == 4.0 else f ** an  # pow is slow
-                    rxx = fn * (R[i, 0, 0] + R[j, 0, 0])
-                    rxy = fn * (R[i, 0, 1] + R[j, 0, 1]) if two_d else 0.0
-                    ryy = fn * (R[i, 1, 1] + R[j, 1, 1]) if two_d else 0.0
+                    rxx = fn * (rxxi + R[j, 0, 0])
+                    rxy = fn * (rxyi + R[j, 0, 1]) if two_d else 0.0
+                    ryy = fn * (ryyi + R[j, 1, 1]) if two_d else 0.0
                     sxx += rxx
                     sxy += rxy
                     syy += ryy
@@ -216,6 +221,7 @@ def kernel_sum(x, v, m, h, rho, p, sig, group, damage, kernel, lo, size, ncx, nc
     two_d = dim > 1
     factors, objects, criterion = coupling
     for i in prange(n):
+        ui = np.uint64(i)
         gi = group[i] if group is not None else -1
         xi = x[i, 0]
         yi = x[i, 1] if two_d else 0.0
@@ -228,8 +234,8 @@ def kernel_sum(x, v, m, h, rho, p, sig, group, damage, kernel, lo, size, ncx, nc
             kx0, kx1 = col_span(ky, xi, yi, reach, lo, size, ncx, ncy)
             row = ky * ncx  # a row's cells are contiguous in cell order
             for k in range(start[row + kx0], start[row + kx1 + 1]):
-                j = order[k]
-                if j == i:
+                j = np.uint64(order[k])  # unsigned: no wraparound on the loads (pair_rates)
+                if j == ui:
                     continue
                 dx = xi - x[j, 0]
                 dy = yi - x[j, 1] if two_d else 0.0

@@ -8,6 +8,7 @@ runs on the copies and writes each particle's rates to its row in the particles'
 order. Each particle sees its neighbours in the cell list's sequence either way.
 """
 
+import numpy as np
 from numba import njit, prange
 
 
@@ -15,7 +16,7 @@ from numba import njit, prange
 def gather(src, order, dst):
     """``dst[a] = src[order[a]]`` for (N, k) arrays."""
     for a in prange(order.shape[0]):
-        i = order[a]
+        i = np.uint64(order[a])  # unsigned: numba drops the negative-index wraparound
         for k in range(src.shape[1]):
             dst[a, k] = src[i, k]
 
