@@ -231,7 +231,8 @@ class Simulation:
         n, dim = state.x.shape
         num = self.num
         self._R = np.zeros((n if num.stress_epsilon > 0.0 else 0, dim, dim))
-        self.astress = (float(num.stress_n), 1.0 / kernel_w(num.kernel, 1.0 / num.h_inp, 1.0, dim))
+        w_dp = kernel_w(num.kernel, 1.0 / num.h_inp, 1.0, dim)  # W at one spacing, unit h
+        self.astress = (float(num.stress_n), 1.0 / w_dp)
         self._sorted = {}  # cell-ordered copies of the pair loop's inputs, by name
 
     def _array(self, name):
