@@ -1,0 +1,95 @@
+"""Fingerprints of every run in ``studies/``, for the results-unchanged test.
+
+Every run spec in ``studies/`` and every case of every study spec there runs for
+:data:`STEPS` steps (:data:`GROUPED_STEPS` with groups); its fingerprint is the final history record, the numeric summary
+(classification measures, verification errors) and a sha256 of each snapshot and probe
+variable. ``python tests/regression_cases.py`` writes them to :data:`RECORD`; the test
+compares a fresh computation with the recorded file, exactly.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+STUDIES = REPO / "studies"
+RECORD = Path(__file__).parent / "data" / "regression" / "fingerprints.json"
+STEPS = 30
+#: Steps of a scene with groups: far enough (about 20 us of the seed scene) that the
+#: plate has struck the cone and the interface has gone into tension, where the
+#: coupling acts.
+GROUPED_STEPS = 1200
+#: Summary attributes that depend on the machine, not on the physics.
+NOT_PHYSICS = {"wall_time", "particle_steps_per_second", "history", "command"}
+
+
+def _api():
+    from sphstudy.loading import load_spec, parse_spec
+    from sphstudy.runner import run
+    from sphstudy.study import load_study
+
+    return load_spec, parse_spec, run, load_study
+
+
+def runs():
+    """(name, run-spec mapping) of every run spec and every study case in studies/."""
+    load_spec, parse_spec, run, load_study = _api()
+    for path in sorted(STUDIES.rglob("*.yaml")):
+        rel = path.relative_to(STUDIES).as_posix()
+        data = yaml.safe_load(path.read_text())
+        if "axes" in data or "cases" in data:
+            study = load_study(path)
+            for case in study.cases:
+                yield f"{rel}: {case.label()}", case.data
+        elif "dimension" in data:
+            yield rel, json.loads(load_spec(path).to_json())
+
+
+def _digest(values):
+    return hashlib.sha256(np.ascontiguousarray(values).tobytes()).hexdigest()
+
+
+def fingerprint(data):
+    """The fingerprint of one run-spec mapping run for STEPS steps."""
+    load_spec, parse_spec, run, load_study = _api()
+    data = json.loads(json.dumps(data))
+    data.setdefault("control", {})["max_steps"] = GROUPED_STEPS if data.get("groups") else STEPS
+    tree = run(parse_spec(data))
+    hist = tree["history"].to_dataset()
+    out = {"history": {name: np.asarray(var.isel(time=-1).values).tolist()
+                       for name, var in hist.data_vars.items()
+                       if name not in NOT_PHYSICS and var.dtype.kind in "biuf"}}
+    out["history_samples"] = int(hist.sizes["time"])
+    out["summary"] = {k: (v.item() if hasattr(v, "item") else v)
+                      for k, v in tree.attrs.items()
+                      if k not in NOT_PHYSICS and k != "spec" and not isinstance(v, np.ndarray)
+                      and k not in ("Conventions", "title", "source")}
+    snaps = tree["snapshots"].to_dataset()
+    out["snapshots"] = {name: _digest(var.values) for name, var in snaps.data_vars.items()}
+    if "probes" in tree:
+        out["probes"] = {f"{p}/{name}": _digest(var.values)
+                         for p, node in tree["probes"].children.items()
+                         for name, var in node.to_dataset().data_vars.items()}
+    return out
+
+
+def record():
+    seen = {}
+    result = {}
+    for name, data in runs():
+        key = json.dumps(data, sort_keys=True)
+        if key not in seen:
+            seen[key] = fingerprint(data)
+        result[name] = seen[key]
+        print(name, flush=True)
+    RECORD.write_text(json.dumps(result, indent=1, sort_keys=True) + "\n")
+
+
+if __name__ == "__main__":
+    sys.exit(record())
