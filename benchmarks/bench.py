@@ -74,14 +74,14 @@ def worker(n: int, threads: int, steps: int, repeats: int, fluid: bool) -> dict:
     import numba
 
     from solver.simulation import Simulation
-    from sphstudy.recorders import Recorders
-    from sphstudy.scene import build_scene
+    from sphstudy.runner.recorders import Recorders
+    from sphstudy.runner.scene import build_scene
 
     numba.set_num_threads(threads)
 
     def simulation(spec):
         scene = build_scene(spec)
-        sim = Simulation(scene.state, scene.table, scene.numerics, scene.factors)
+        sim = Simulation(scene.state, scene.table, scene.numerics, scene.coupling)
         sim.initialise()
         return scene, sim
 
@@ -137,7 +137,7 @@ def startup(cache_dir: str) -> float:
     """Seconds from a fresh interpreter to the end of the first step of a tiny run."""
     env = {**os.environ, "NUMBA_CACHE_DIR": cache_dir}
     code = ("import time; t = time.perf_counter(); import sphstudy; "
-            "from sphstudy.testing import tiny_spec; "
+            "from tiny_specs import tiny_spec; "
             "s = sphstudy.parse_spec(tiny_spec()); "
             "s = s.model_copy(update={'control': s.control.model_copy(update={'max_steps': 1})}); "
             "sphstudy.run(s); print(time.perf_counter() - t)")

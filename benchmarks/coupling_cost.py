@@ -15,7 +15,7 @@ import numpy as np
 
 import sphstudy
 from solver.simulation import Simulation
-from sphstudy.scene import build_scene
+from sphstudy.runner.scene import build_scene
 
 SEED = Path(__file__).resolve().parents[1] / "studies" / "seed_scene.yaml"
 
@@ -35,7 +35,7 @@ def variants():
 
 def seconds_per_step(spec, steps):
     scene = build_scene(spec)
-    sim = Simulation(scene.state, scene.table, scene.numerics, scene.factors)
+    sim = Simulation(scene.state, scene.table, scene.numerics, scene.coupling)
     sim.initialise()
     start = time.perf_counter()
     for _ in range(steps):

@@ -1,19 +1,44 @@
-"""Groups and disconnects (MODEL.md section 5): the pair weight ``w_ij``.
+"""Groups and disconnects (docs/model.md section 5): the pair weight ``w_ij``.
 
-A pair in tension whose particles are in two different groups gets ``w = 1 - f_AB``
-(``F[a, b]`` of the factor table); a pair in tension with either particle failed gets
-``w = 0``. Everything else has ``w = 1``. The tension test and the weight are symmetric
-in i and j, so every pair sum that ``w`` multiplies keeps its conservation.
+A pair in tension whose particles are in two different groups a and b gets
+``w = weights[a, b]`` (``1 - f`` of their disconnect factor); a pair in tension with
+either particle failed gets ``w = 0``. Everything else has ``w = 1``. The tension test
+and the weight are symmetric in i and j, so every pair sum that ``w`` multiplies keeps
+its conservation.
 """
 
+from typing import NamedTuple
+
+import numpy as np
 from numba import njit
 
 NORMAL_STRESS, PRESSURE, SEPARATION = 0, 1, 2
 TENSION_CODES = {"normal_stress": NORMAL_STRESS, "pressure": PRESSURE, "separation": SEPARATION}
 
-#: Columns of the per-particle, per-other-group pair counts.
+#: Columns of the per-particle, per-other-group pair counts, and their labels.
 CROSS, TENSION, CUT, PARTIAL = range(4)
 NSTATS = 4
+PAIR_COUNTS = ("neighbours", "in_tension", "cut", "partial")
+
+
+class PairCoupling(NamedTuple):
+    """The coupling as the pair loops read it (``sphstudy.spec.CouplingTable`` turned
+    into arrays by the scene).
+
+    ``weights[a, b]`` is the tension weight of groups a and b (1 on the diagonal);
+    ``objects`` is whether any weight differs from 1; ``criterion`` the tension test
+    (``TENSION_CODES``); ``cut_damaged`` whether pairs in tension with a failed particle
+    are cut.
+    """
+
+    weights: np.ndarray
+    objects: bool
+    criterion: int
+    cut_damaged: bool
+
+
+#: A scene without groups: every pair has w = 1.
+NO_COUPLING = PairCoupling(np.ones((1, 1)), False, NORMAL_STRESS, False)
 
 
 @njit(cache=True)  # not inlined in numba's IR: its ``sig is None`` branch is pruned by type
@@ -37,13 +62,14 @@ def in_tension(criterion, i, j, nx, ny, vdotx, sig, rho, p, two_d):
 
 
 @njit(cache=True, inline="always")
-def pair_weight(tension, gi, gj, factors, objects, damaged):
-    """``w_ij`` of a pair: ``1 - f`` across groups in tension, 0 if failed and in tension."""
+def pair_weight(tension, gi, gj, weights, objects, damaged):
+    """``w_ij`` of a pair: ``weights[gi, gj]`` across groups in tension, 0 if failed and
+    in tension."""
     if not tension:
         return 1.0
     w = 1.0
     if objects and gi >= 0 and gj >= 0 and gi != gj:
-        w = 1.0 - factors[gi, gj]
+        w = weights[gi, gj]
     if damaged:
         w = 0.0
     return w

@@ -1,4 +1,4 @@
-"""The SPH pair sums of MODEL.md section 2, in gather form.
+"""The SPH pair sums of docs/model.md section 2, in gather form.
 
 One parallel pass over particles ``i`` visits each neighbour ``j`` and accumulates, for
 ``i`` only (no write races): the momentum rate, the energy rate, the velocity gradient
@@ -21,8 +21,8 @@ particle or ``None``, and numba prunes the branches that test ``is None`` when i
 compiles each combination, so a fluid without groups runs a loop with none of the rest
 in it (no loads, no accumulators, no loop-invariant tests).
 
-``coupling`` is ``(factors, objects, criterion)``: the factor table ``F[a, b]``, whether
-group disconnects apply, and the tension criterion code. ``group`` holds each particle's
+``coupling`` is a ``coupling.PairCoupling``: the tension weight table, whether group
+disconnects apply, and the tension criterion code. ``group`` holds each particle's
 group index (-1 for none).
 """
 
@@ -54,7 +54,7 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
     """
     n, dim = x.shape
     two_d = dim > 1
-    factors, objects, criterion = coupling
+    weights, objects, criterion = coupling.weights, coupling.objects, coupling.criterion
     an, iw_dp = astress
     for i in prange(n):
         o = order[i]
@@ -141,7 +141,7 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
                     if cross or failed:
                         tense = in_tension(criterion, i, j, dx / r, dy / r, vdotx, sig,
                                            rho, p, two_d)
-                        w = pair_weight(tense, gi, gj, factors, objects, failed)
+                        w = pair_weight(tense, gi, gj, weights, objects, failed)
                         mj *= w
                         if cross:
                             stats[o, gj, CROSS] += 1
@@ -219,7 +219,7 @@ def kernel_sum(x, v, m, h, rho, p, sig, group, damage, kernel, lo, size, ncx, nc
     """
     n, dim = x.shape
     two_d = dim > 1
-    factors, objects, criterion = coupling
+    weights, objects, criterion = coupling.weights, coupling.objects, coupling.criterion
     for i in prange(n):
         ui = np.uint64(i)
         gi = group[i] if group is not None else -1
@@ -257,7 +257,7 @@ def kernel_sum(x, v, m, h, rho, p, sig, group, damage, kernel, lo, size, ncx, nc
                                 vdotx += (v[i, 1] - v[j, 1]) * dy
                             tense = in_tension(criterion, i, j, dx / r, dy / r, vdotx, sig,
                                                rho, p, two_d)
-                            mj *= pair_weight(tense, gi, gj, factors, objects, failed)
+                            mj *= pair_weight(tense, gi, gj, weights, objects, failed)
                     acc += mj * kernel_w(kernel, r, hij, dim)
                     count += 1
         rho_sum[i] = acc

@@ -15,7 +15,7 @@ from numba import njit, prange
 
 from . import eos, forces, neighbours, ordering, strength
 from .artificial_stress import artificial_stress
-from .coupling import NSTATS
+from .coupling import NO_COUPLING, NSTATS
 from .kernels import CUBIC_SPLINE, kernel_w
 from .materials import SHEAR
 
@@ -39,9 +39,6 @@ class Numerics:
     growth: float = 1.1
     max_velocity: float = np.inf
     min_dt: float = 0.0
-    objects: bool = False  # group disconnects (the factor table applies)
-    cut_damaged: bool = False  # damage disconnects (pairs in tension with a failed particle)
-    criterion: int = 0  # tension criterion code (coupling.TENSION_CODES)
     stress_epsilon: float = 0.0  # artificial stress coefficient; 0 is off
     stress_n: float = 4.0  # artificial stress exponent
 
@@ -205,12 +202,11 @@ class Simulation:
     #: Those the pair loop takes as ``None`` when the scene lacks them (compiled out).
     _OPTIONAL = ("sig", "group", "damage", "R", "grad")
 
-    def __init__(self, state, table, numerics, factors=None):
-        """``factors[a, b]`` is the disconnect factor of groups a and b (``numerics.objects``)."""
+    def __init__(self, state, table, numerics, coupling=NO_COUPLING):
+        """``coupling`` is the scene's ``PairCoupling`` (none: every pair has w = 1)."""
         assert state.x.shape[1] == numerics.dim
         self.table = np.ascontiguousarray(table, dtype=np.float64)
-        self.factors = np.zeros((1, 1)) if factors is None else np.ascontiguousarray(
-            factors, dtype=np.float64)
+        self.coupling = coupling
         self.num = numerics
         self.status = None  # None while healthy, else the reason the run stopped
         self.criterion = None  # which check stopped it: non_finite, runaway, dt_collapse, ...
@@ -225,7 +221,6 @@ class Simulation:
         self._sig = np.zeros_like(state.S)
         self._c = np.zeros_like(state.csq)
         self._rho_sum = np.zeros_like(state.rho)
-        self.coupling = (self.factors, self.num.objects, self.num.criterion)
         self._half = {k: np.empty_like(getattr(state, k)) for k in self._integrated()}
         self._no_plastic = np.zeros(0)
         n, dim = state.x.shape
@@ -239,7 +234,7 @@ class Simulation:
         """A per-particle array of the pair loops by name; None for physics not in use."""
         own = {"c": self._c, "sig": self._sig, "R": self._R}
         a = own[name] if name in own else getattr(self.state, name)
-        if name == "damage" and not self.num.cut_damaged:
+        if name == "damage" and not self.coupling.cut_damaged:
             return None
         return None if name in self._OPTIONAL and a.shape[0] == 0 else a
 

@@ -16,12 +16,11 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, ProgressColumn, TextColumn, TimeRemainingColumn
 from rich.text import Text
 
-from .errors import SpecError
-from .loading import load_spec
+from .io.sphinx import import_file, render_spec_yaml
 from .runner import restart_path, run as run_spec
-from .scene import build_scene
+from .runner.scene import build_scene
 from .schema import write_schemas
-from .sphinx import import_file, render_spec_yaml
+from .spec import SpecError, load_spec
 
 #: The committed JSON Schema directory (specs written here point at it).
 SCHEMA_DIR = Path(__file__).resolve().parents[1] / "schemas"
@@ -230,9 +229,9 @@ def study(
 def report(directory: Path = typer.Argument(..., help="Study directory (holding study.nc).")):
     """Print a study's cases (and, for a verification study, its convergence orders and
     error per run time) and write its figures (PNG) into the directory."""
-    from .collect import open_study, study_path
-    from .convergence import convergence_table
-    from .report import case_table, write_report
+    from .study.collect import open_study, study_path
+    from .study.report import case_table, write_report
+    from .verify.convergence import convergence_table
 
     if not study_path(directory).is_file():
         err.print(Text.assemble(("error", "red"), f": {study_path(directory)}: file not found"))

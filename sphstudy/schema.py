@@ -13,7 +13,7 @@ from typing import Any
 from pydantic import BaseModel
 
 from .spec import RunSpec
-from .study import StudySpec
+from .study.spec import StudySpec
 
 __all__ = ["SCHEMA_MODELS", "render_schemas", "schemas", "write_schemas"]
 

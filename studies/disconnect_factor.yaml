@@ -1,9 +1,9 @@
 # yaml-language-server: $schema=../schemas/study_spec.schema.json
 # The seed scene (an aluminium plate at 1 km/s striking an iron cone welded to an iron
 # cylinder, 3000 particles to 200 us) under every coupling of the cone to the cylinder:
-# welded, disconnected, and partial at ten disconnect factors from -1 to 5. Outside mode
-# `partial` the factor is dropped, so welded and disconnected run once each: 30 cases,
-# 12 unique runs (about 8 minutes on two cores).
+# welded, disconnected, and partial at ten disconnect factors from -1 to 5. Cases with the
+# same coupling table are one run (welded is partial at factor 0, disconnected partial at
+# 1, whatever the factor axis says): 30 cases, 10 unique runs.
 #   sphstudy study studies/disconnect_factor.yaml -o disconnect_factor
 #   sphstudy report disconnect_factor
 title: seed scene, disconnect factor sweep

@@ -10,7 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from sphstudy.cli import app
-from sphstudy.testing import tiny_spec, write_spec
+from tiny_specs import tiny_spec, write_spec
 
 
 @pytest.fixture

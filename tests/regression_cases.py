@@ -17,6 +17,10 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from sphstudy.runner import run
+from sphstudy.spec import load_spec, parse_spec
+from sphstudy.study import load_study
+
 REPO = Path(__file__).resolve().parents[1]
 STUDIES = REPO / "studies"
 RECORD = Path(__file__).parent / "data" / "regression" / "fingerprints.json"
@@ -29,17 +33,8 @@ GROUPED_STEPS = 1200
 NOT_PHYSICS = {"wall_time", "particle_steps_per_second", "history", "command"}
 
 
-def _api():
-    from sphstudy.loading import load_spec, parse_spec
-    from sphstudy.runner import run
-    from sphstudy.study import load_study
-
-    return load_spec, parse_spec, run, load_study
-
-
 def runs():
     """(name, run-spec mapping) of every run spec and every study case in studies/."""
-    load_spec, parse_spec, run, load_study = _api()
     for path in sorted(STUDIES.rglob("*.yaml")):
         rel = path.relative_to(STUDIES).as_posix()
         data = yaml.safe_load(path.read_text())
@@ -57,7 +52,6 @@ def _digest(values):
 
 def fingerprint(data):
     """The fingerprint of one run-spec mapping run for STEPS steps."""
-    load_spec, parse_spec, run, load_study = _api()
     data = json.loads(json.dumps(data))
     data.setdefault("control", {})["max_steps"] = GROUPED_STEPS if data.get("groups") else STEPS
     tree = run(parse_spec(data))

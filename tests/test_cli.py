@@ -13,10 +13,10 @@ import xarray as xr
 import yaml
 
 import sphstudy
-from sphstudy.errors import SpecError
-from sphstudy.loading import dump_spec, load_spec, load_yaml, parse_spec
+from sphstudy.spec.errors import SpecError
+from sphstudy.spec.loading import dump_spec, load_spec, load_yaml, parse_spec
 from sphstudy.schema import render_schemas
-from sphstudy.testing import drop, put, tiny_spec
+from tiny_specs import drop, put, tiny_spec
 
 REPO = Path(__file__).resolve().parents[1]
 

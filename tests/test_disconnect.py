@@ -9,8 +9,8 @@ import pytest
 import sphstudy
 from solver.coupling import NORMAL_STRESS, PRESSURE, SEPARATION, in_tension, pair_weight
 from solver.simulation import Simulation
-from sphstudy.scene import build_scene
-from sphstudy.testing import tiny_spec
+from sphstudy.runner.scene import build_scene
+from tiny_specs import tiny_spec
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 FACTORS = [-1.0, 0.0, 0.5, 1.0, 2.0]
@@ -27,7 +27,7 @@ def _frozen_force(f, density_ratio):
     scene = build_scene(spec)
     s = scene.state
     s.rho[:] = density_ratio * s.rho
-    sim = Simulation(s, scene.table, scene.numerics, scene.factors)
+    sim = Simulation(s, scene.table, scene.numerics, scene.coupling)
     sim.evaluate()
     flyer = s.mat == 0
     terms = s.m[flyer, None] * s.dv[flyer]
@@ -159,7 +159,7 @@ def _failure_state(disconnect_damage, density_ratio, failed_flyer=False):
     s.rho[:] = density_ratio * s.rho
     if failed_flyer:
         s.damage[s.mat == 0] = 1.0
-    sim = Simulation(s, scene.table, scene.numerics, scene.factors)
+    sim = Simulation(s, scene.table, scene.numerics, scene.coupling)
     sim.evaluate()
     return s, scene
 
@@ -221,7 +221,7 @@ def test_tension_criteria(criterion, opening, scaled):
         scene = build_scene(spec)
         s = scene.state
         s.rho[:] = 0.995 * s.rho
-        Simulation(s, scene.table, scene.numerics, scene.factors).evaluate()
+        Simulation(s, scene.table, scene.numerics, scene.coupling).evaluate()
         return (s.m[s.mat == 0, None] * s.dv[s.mat == 0]).sum(axis=0)
 
     welded = force({"mode": "welded"})

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from solver.coupling import NO_COUPLING
 from solver.forces import kernel_sum
 from solver.kernels import CUBIC_SPLINE
 from solver.kernels import SUPPORT
@@ -38,7 +39,7 @@ def cell_counts(x, h):
     nn = np.full(len(x), -1, dtype=np.int64)
     n = len(x)
     kernel_sum(x, np.zeros_like(x), np.ones(n), h, np.ones(n), np.zeros(n), None, None, None,
-               CUBIC_SPLINE, *cells, (np.zeros((1, 1)), False, 0), np.empty(n), nn)
+               CUBIC_SPLINE, *cells, NO_COUPLING, np.empty(n), nn)
     return nn, cells
 
 
@@ -158,7 +159,7 @@ def test_rates_do_not_depend_on_how_the_particles_are_numbered():
     from pathlib import Path
 
     from solver.simulation import Simulation, State
-    from sphstudy.scene import build_scene
+    from sphstudy.runner.scene import build_scene
 
     seed = Path(__file__).resolve().parents[1] / "studies" / "seed_scene.yaml"
     data = sphstudy.load_spec(seed).model_dump(by_alias=True)
@@ -176,7 +177,7 @@ def test_rates_do_not_depend_on_how_the_particles_are_numbered():
     rates = ("dv", "drho", "de", "grad", "mumax")
     out = []
     for state in (s, shuffled):
-        sim = Simulation(state, scene.table, scene.numerics, scene.factors)
+        sim = Simulation(state, scene.table, scene.numerics, scene.coupling)
         sim.evaluate()
         out.append(sim.state)
     inverse = np.argsort(perm)

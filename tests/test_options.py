@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 
 import sphstudy
-from sphstudy import exact, measure
-from sphstudy.scene import build_scene
+import profiles as measure
+from sphstudy.verify import exact
+from sphstudy.runner.scene import build_scene
 from solver.kernels import cubic_w
 
 

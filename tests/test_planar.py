@@ -1,7 +1,7 @@
 """Planar impact against the exact impedance match and HEL (MODEL.md section 10).
 
 The specs are the ones shipped in ``studies/``; the exact answers are computed here from
-the spec's own material parameters with ``sphstudy.exact``.
+the spec's own material parameters with ``sphstudy.verify.exact``.
 """
 
 from pathlib import Path
@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import sphstudy
-from sphstudy import exact, measure
+import profiles as measure
+from sphstudy.verify import exact
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 

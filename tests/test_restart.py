@@ -20,10 +20,10 @@ import pytest
 import xarray as xr
 
 import sphstudy
-from sphstudy.errors import SpecError
-from sphstudy.loading import parse_spec
+from sphstudy.spec.errors import SpecError
+from sphstudy.spec.loading import parse_spec
 from sphstudy.runner import restart_path
-from sphstudy.testing import tiny_spec, write_spec
+from tiny_specs import tiny_spec, write_spec
 
 #: Differ between an uninterrupted and a resumed run by nature.
 WALL_CLOCK_ATTRS = {"wall_time", "particle_steps_per_second", "history"}

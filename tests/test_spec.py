@@ -12,11 +12,11 @@ import pydantic
 import pytest
 import yaml
 
-from sphstudy.errors import SpecError, SpecProblems, from_validation_error
-from sphstudy.loading import dump_spec, load_spec, parse_spec
+from sphstudy.spec.errors import SpecError, SpecProblems, from_validation_error
+from sphstudy.spec.loading import dump_spec, load_spec, parse_spec
 from sphstudy.schema import SCHEMA_MODELS, render_schemas, schemas, write_schemas
 from sphstudy.spec import MAX_PARTICLES, RunSpec
-from sphstudy.testing import drop, put
+from tiny_specs import drop, put
 
 SEED_YAML = """\
 title: disconnect factor seed scene (no disconnects)
@@ -270,8 +270,8 @@ MALFORMED = [
      "coupling.disconnect_objects", "already sets the group coupling"),
     ("partial without factor", lambda d: put(d, "coupling.mode", "partial"),
      "coupling.factor", "mode 'partial' needs a factor"),
-    ("factor without partial", lambda d: put(put(d, "coupling.mode", "welded"), "coupling.factor", 0.5),
-     "coupling.factor", "applies to mode 'partial' only"),
+    ("factor without a mode", lambda d: put(d, "coupling", {"factor": 0.5}),
+     "coupling.factor", "a factor needs mode 'partial'"),
     ("disconnects with one group", lambda d: put(put(d, "groups", {"cone": ["cone"]}),
                                                  "coupling.mode", "disconnected"),
      "coupling", "need at least two groups"),

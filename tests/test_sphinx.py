@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from sphstudy.errors import SpecError
-from sphstudy.loading import load_spec, load_yaml, parse_spec
-from sphstudy.sphinx import NO_COUNTERPART, import_deck, import_file, render_spec_yaml
+from sphstudy.spec.errors import SpecError
+from sphstudy.spec.loading import load_spec, load_yaml, parse_spec
+from sphstudy.io.sphinx import NO_COUNTERPART, import_deck, import_file, render_spec_yaml
 
 REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "reference" / "disconnect_factor.sphinx"
 SEED_SCENE = Path(__file__).resolve().parents[1] / "studies" / "seed_scene.yaml"

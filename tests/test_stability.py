@@ -15,9 +15,9 @@ from solver import artificial_stress, neighbours
 from solver.kernels import CUBIC_SPLINE, WENDLAND_C2, kernel_w
 from solver.simulation import Numerics, Simulation, State
 from solver.materials import material_row
-from sphstudy.scene import build_scene
-from sphstudy.stability import CRITERIA
-from sphstudy.testing import put, tiny_1d_spec
+from sphstudy.runner.scene import build_scene
+from sphstudy.verify.stability import CRITERIA
+from tiny_specs import put, tiny_1d_spec
 
 STABILITY = Path(__file__).resolve().parents[1] / "studies" / "stability"
 
@@ -177,7 +177,7 @@ def test_jitter_is_seeded_bounded_and_keeps_regions():
 
 
 def test_ring_shape_area_and_membership():
-    from solver import geometry
+    from sphstudy.runner import geometry
 
     ring = geometry.Shape("ring", {"inner_radius": 1.0, "outer_radius": 2.0})
     assert geometry.measure(ring, 2) == pytest.approx(3.0 * np.pi)

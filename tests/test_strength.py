@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from solver import forces, neighbours, strength
+from solver.coupling import NO_COUPLING
 from solver.kernels import CUBIC_SPLINE, SUPPORT, cubic_dw
 from solver.materials import material_row
 from solver.simulation import Numerics, Simulation, State
@@ -218,7 +219,7 @@ def _sph_gradient(x, v, m, rho, h, grad, work):
     # no artificial stress, groups or damage: those arguments are None
     forces.pair_rates(x[order], v[order], m[order], rho[order], h[order], p[order],
                       np.sqrt(csq[order]), sig[order], None, None, None, True, CUBIC_SPLINE,
-                      1.0, 2.0, 0.01, *cells, (np.zeros((1, 1)), False, 0), (4.0, 1.0), dv,
+                      1.0, 2.0, 0.01, *cells, NO_COUPLING, (4.0, 1.0), dv,
                       drho, de, grad, nn, mumax, stats)
 
 

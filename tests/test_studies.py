@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import sphstudy
-from sphstudy.scene import build_scene
+from sphstudy.runner.scene import build_scene
 from sphstudy.study import load_study
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"

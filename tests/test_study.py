@@ -16,15 +16,16 @@ import pytest
 import xarray as xr
 import yaml
 
-from sphstudy.collect import collect_study, open_study, study_path
-from sphstudy.errors import SpecError
-from sphstudy.study import case_path, failed_path, load_study, parse_study, run_study
-from sphstudy.testing import tiny_spec, write_spec
+from sphstudy.study.collect import collect_study, open_study, study_path
+from sphstudy.spec.errors import SpecError
+from sphstudy.study import load_study, parse_study, run_study
+from sphstudy.study.executors import case_path, failed_path
+from tiny_specs import tiny_spec, write_spec
 
 REPO = Path(__file__).resolve().parents[1]
 TIMING = ("wall_time", "particle_steps_per_second", "history_wall_time")
 MODES = {"field": "coupling.mode", "values": ["welded", "partial", "disconnected"]}
-FACTORS = {"field": "coupling.factor", "values": [0.0, 1.0]}
+FACTORS = {"field": "coupling.factor", "values": [0.0, 0.5]}
 
 
 def base_spec(**overrides):
@@ -64,10 +65,16 @@ def test_product_expansion_and_dedupe(tmp_path):
     study = load_study(write_study(tmp_path, [MODES, FACTORS]))
     assert [d.name for d in study.dims] == ["mode", "factor"] and study.shape == (3, 2)
     assert len(study.cases) == 6
-    # welded and disconnected drop the factor: 1 + 2 + 1 unique runs
-    assert len(study.unique()) == 4
-    welded = [c for c in study.cases if c.values["coupling.mode"] == "welded"]
-    assert welded[0].key == welded[1].key and welded[0].spec.coupling.factor is None
+    # one coupling table, one run: welded at any factor is partial at 0; disconnected
+    # at any factor is one run; partial at 0.5 is a third
+    assert len(study.unique()) == 3
+    key = {(c.values["coupling.mode"], c.values["coupling.factor"]): c.key for c in study.cases}
+    assert key["welded", 0.0] == key["welded", 0.5] == key["partial", 0.0]
+    assert key["disconnected", 0.0] == key["disconnected", 0.5]
+    assert len({key["welded", 0.0], key["disconnected", 0.0], key["partial", 0.5]}) == 3
+    study = load_study(write_study(tmp_path, [MODES, {**FACTORS, "values": [1.0]}]))
+    key = {c.values["coupling.mode"]: c.key for c in study.cases}
+    assert key["partial"] == key["disconnected"] != key["welded"]
     assert all(len(c.key) == 16 and int(c.key, 16) >= 0 for c in study.cases)
 
 
@@ -103,10 +110,11 @@ def test_dimension_names_clash_uses_the_full_path(tmp_path):
     assert [d.name for d in study.dims] == ["regions_flyer_velocity", "regions_target_velocity"]
 
 
-def test_disconnect_factor_study_resolves_to_12_runs():
+def test_disconnect_factor_study_resolves_to_10_runs():
     study = load_study(REPO / "studies" / "disconnect_factor.yaml")
     assert study.shape == (3, 10) and len(study.cases) == 30
-    assert len(study.unique()) == 12
+    # ten factors of mode partial; welded is partial at 0, disconnected partial at 1
+    assert len(study.unique()) == 10
     assert study.cases[0].spec.particles.nparticles == 3000
 
 
@@ -158,7 +166,7 @@ def test_inline_base_and_bad_top_level(tmp_path):
 
 def test_study_runs_and_collects(main_study):
     _, out, outcome = main_study
-    assert (outcome.ran, outcome.skipped, outcome.failed, outcome.total) == (4, 0, 0, 4)
+    assert (outcome.ran, outcome.skipped, outcome.failed, outcome.total) == (3, 0, 0, 3)
     ds = open_study(out)
     assert ds.sizes["mode"] == 3 and ds.sizes["factor"] == 2 and ds.sizes["time"] == 201
     assert list(ds["mode"].values) == ["welded", "partial", "disconnected"]
@@ -181,16 +189,18 @@ def test_dataset_reads_back_equal(main_study):
         assert back["wall_time"].attrs["units"] == "s"
 
 
-def test_partial_0_is_welded_and_partial_1_is_disconnected(main_study):
+def test_cases_of_one_run_share_its_values_and_coupling_orders_them(main_study):
     _, out, _ = main_study
-    ds = timing_free(open_study(out)).drop_vars(["case_key"])
+    ds = timing_free(open_study(out))
     series = [v for v in ds.data_vars if "mode" in ds[v].dims and ds[v].dtype.kind == "f"]
     welded, disconnected = ds.sel(mode="welded", factor=0.0), ds.sel(mode="disconnected", factor=0.0)
     xr.testing.assert_identical(ds.sel(mode="partial", factor=0.0)[series].drop_vars("mode"),
                                 welded[series].drop_vars("mode"))
-    xr.testing.assert_identical(ds.sel(mode="partial", factor=1.0)[series].drop_vars(["mode", "factor"]),
-                                disconnected[series].drop_vars(["mode", "factor"]))
-    # and coupling matters in this scene
+    assert ds["case_key"].sel(mode="partial", factor=0.0) == welded["case_key"]
+    # coupling matters in this scene, and the partial weld lies between the two
+    gap = ds["final_interface_gap"].isel(group_pair=0)
+    assert (gap.sel(mode="welded", factor=0.0) < gap.sel(mode="partial", factor=0.5)
+            < gap.sel(mode="disconnected", factor=0.0))
     assert float(abs(welded["interface_gap"] - disconnected["interface_gap"]).max()) > 1e-3
 
 
@@ -201,14 +211,14 @@ def test_second_run_skips_finished_cases_and_redoes_a_corrupt_one(main_study, tm
     study = load_study(path)
     before = open_study(copy)
     again = run_study(study, copy, workers=2)
-    assert (again.ran, again.skipped) == (0, 4)
+    assert (again.ran, again.skipped) == (0, 3)
     victim = case_path(copy, study.cases[0].key)
     victim.write_bytes(b"not a netCDF file")
     redo = run_study(study, copy, workers=2)
-    assert (redo.ran, redo.skipped, redo.failed) == (1, 3, 0)
+    assert (redo.ran, redo.skipped, redo.failed) == (1, 2, 0)
     xr.testing.assert_equal(timing_free(open_study(copy)), timing_free(before))
     forced = run_study(study, copy, workers=2, force=True)
-    assert (forced.ran, forced.skipped) == (4, 0)
+    assert (forced.ran, forced.skipped) == (3, 0)
 
 
 def test_unstable_and_failing_cases_do_not_stop_the_others(tmp_path):
@@ -239,7 +249,7 @@ def test_dask_cluster_gives_the_same_dataset(main_study, tmp_path):
     with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
                                   dashboard_address=None, env={"NUMBA_NUM_THREADS": "1"}) as cluster:
         outcome = run_study(load_study(path), tmp_path / "dask", scheduler=cluster.scheduler_address)
-    assert (outcome.ran, outcome.failed) == (4, 0)
+    assert (outcome.ran, outcome.failed) == (3, 0)
     xr.testing.assert_equal(timing_free(open_study(tmp_path / "dask")), timing_free(open_study(out)))
 
 
@@ -295,7 +305,7 @@ def test_report_writes_table_and_figures(main_study, tmp_path, cli):
 def test_running_cases_report_their_progress_and_clean_up(tmp_path):
     from types import SimpleNamespace
 
-    from sphstudy.study import _ProgressFile, progress_path, running_cases
+    from sphstudy.study.executors import _ProgressFile, progress_path, running_cases
 
     cases = tmp_path / "cases"
     cases.mkdir()

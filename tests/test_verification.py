@@ -1,5 +1,5 @@
 """Exact planar-impact references, the error measures of a verified run, the convergence
-fits and the verification studies' report (sphstudy.exact, verification, convergence)."""
+fits and the verification studies' report (sphstudy.verify: exact, measures, convergence)."""
 
 import copy
 from pathlib import Path
@@ -11,13 +11,13 @@ import yaml
 
 import sphstudy
 from solver.materials import material_row
-from sphstudy import exact, verification
-from sphstudy.collect import open_study
-from sphstudy.convergence import convergence_lines, convergence_table, fit_power
-from sphstudy.errors import SpecError
-from sphstudy.scene import build_scene
+from sphstudy.verify import exact, measures as verification
+from sphstudy.study.collect import open_study
+from sphstudy.verify.convergence import convergence_lines, convergence_table, fit_power
+from sphstudy.spec.errors import SpecError
+from sphstudy.runner.scene import build_scene
 from sphstudy.study import parse_study
-from sphstudy.testing import put
+from tiny_specs import put
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 AL = dict(rho0=2.703, c0=5.24e5, s=1.4, gamma0=1.97, gamma1=0.0, pmin=0.0)

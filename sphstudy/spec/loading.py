@@ -24,7 +24,7 @@ import pydantic
 import yaml
 
 from .errors import SpecError, from_validation_error
-from .spec import RunSpec
+from .models import RunSpec
 
 __all__ = ["SpecDumper", "SpecLoader", "dump_spec", "load_spec", "load_yaml", "parse_spec"]
 

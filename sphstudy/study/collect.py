@@ -30,9 +30,10 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from . import __version__
-from .output import write_atomic
-from .study import CASE_MEASURES, Study, case_outcome, case_path
+from .. import __version__
+from ..runner.output import write_atomic
+from .executors import CASE_MEASURES, case_outcome, case_path
+from .expand import Study
 
 __all__ = ["FINAL_VARIABLES", "RESAMPLE_POINTS", "RESAMPLING", "SCALARS", "collect_study", "open_study",
            "study_path", "write_study_dataset"]

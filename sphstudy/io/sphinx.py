@@ -70,9 +70,8 @@ from typing import Any
 
 import yaml
 
-from .errors import SpecError
-from .loading import SpecDumper, parse_spec, read_text
-from .spec import VARIABLES, RunSpec
+from ..spec import VARIABLES, RunSpec, SpecError
+from ..spec.loading import SpecDumper, parse_spec, read_text
 
 __all__ = [
     "EVERY_STEP_FRACTION",

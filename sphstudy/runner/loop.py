@@ -17,14 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
-from solver.simulation import Simulation, State
+from solver import Simulation, State
 
-from . import verification
-from .errors import SpecError
+from ..spec import SpecError
+from ..verify import measures as verification
+from ..verify.stability import StabilityMonitor
 from .output import build_tree, write_atomic
 from .recorders import Recorders
 from .scene import build_scene
-from .stability import StabilityMonitor
 
 #: Default dt-collapse threshold, as a fraction of the first time step.
 MIN_DT_FRACTION = 1.0e-4
@@ -124,7 +124,7 @@ def run(spec, output=None, *, resume=False, overwrite=False, progress=None, comm
     if output is not None and Path(output).exists() and not overwrite:
         raise FileExistsError(f"{output} exists; pass overwrite=True (--overwrite) to replace it")
     scene = build_scene(spec)
-    sim = Simulation(scene.state, scene.table, scene.numerics, scene.factors)
+    sim = Simulation(scene.state, scene.table, scene.numerics, scene.coupling)
     ctl = spec.control
     restart = _Restart(output, spec.output.restart.interval, spec.to_json())
     wall0 = 0.0

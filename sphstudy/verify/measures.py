@@ -17,8 +17,8 @@ line, where the state is uniaxial strain until lateral release arrives). Measure
 
 import numpy as np
 
+from ..runner.scene import material_table_row
 from . import exact
-from .scene import material_table_row
 
 #: Narrowest state, in smoothing lengths h_inp x spacing, whose plateau is measured.
 RESOLVED = 4.0

@@ -1,9 +1,9 @@
-"""Pydantic models of a run spec: everything one SPH run needs (MODEL.md sections 1-9).
+"""Pydantic models of a run spec: everything one SPH run needs (docs/model.md sections 1-9).
 
 Every model forbids unknown keys (a typo must not be silently ignored), every
 number must be finite, and every field has a description because the JSON
 Schema built from these models is what users see in their editor. Quantities
-are in the spec's unit system (`units`, cgs by default; MODEL.md section 1).
+are in the spec's unit system (`units`, cgs by default; docs/model.md section 1).
 
 Checks that need the whole spec (names that refer to other entries, the
 dimension, output variables, coupling) run in `RunSpec`'s validator, which
@@ -12,15 +12,12 @@ reports every problem it finds at once, each at its own field path.
 
 from __future__ import annotations
 
-import re
+import json
 from collections.abc import Callable, Iterator
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import (
     AfterValidator,
-    AllowInfNan,
-    BaseModel,
-    BeforeValidator,
     ConfigDict,
     Field,
     field_validator,
@@ -28,7 +25,11 @@ from pydantic import (
     model_validator,
 )
 
+from .coupling import Coupling, CouplingTable
 from .errors import Loc, SpecProblems
+from .types import (Corner, Fraction, Identifier, Int, NonNegativeFloat, NonNegativeInt,
+                    NonPositiveFloat, PositiveFloat, PositiveInt, Real, SpecModel, Vector,
+                    _FINITE, _NOT_BOOL, no_duplicates)
 
 __all__ = [
     "MAX_PARTICLES",
@@ -37,10 +38,8 @@ __all__ = [
     "Box",
     "Cone",
     "Control",
-    "Coupling",
     "Cylinder",
     "ArtificialStress",
-    "DisconnectFactor",
     "Elastic",
     "ElasticPerfectlyPlastic",
     "EOS",
@@ -69,65 +68,7 @@ __all__ = [
 MAX_PARTICLES = 200_000_000
 
 _AXES = "xyz"
-_IDENTIFIER = r"^[A-Za-z][A-Za-z0-9_-]*$"
 
-
-# --- shared annotated types -------------------------------------------------
-
-
-def _not_bool(value: Any) -> Any:
-    # YAML turns yes/no/on/off into booleans; a number field must not take them as 1/0.
-    if isinstance(value, bool):
-        raise ValueError("expected a number, not a boolean")
-    return value
-
-
-def _pad_to_3d(vector: list[float]) -> list[float]:
-    return [*vector, *([0.0] * (3 - len(vector)))]
-
-
-def _identifier(name: str) -> str:
-    if not re.fullmatch(_IDENTIFIER, name):
-        raise ValueError(
-            f"{name!r} is not a valid name: use letters, digits, _ and -, starting with a letter"
-        )
-    return name
-
-
-def _no_duplicates(items: list[Any]) -> list[Any]:
-    seen: set[Any] = set()
-    problems = []
-    for index, item in enumerate(items):
-        if item in seen:
-            problems.append(((index,), f"{item!r} is listed twice"))
-        seen.add(item)
-    if problems:
-        raise SpecProblems(problems)
-    return items
-
-
-# The bool check wraps the constraints (it comes last) so that the JSON Schema shows them.
-_FINITE = AllowInfNan(False)
-_NOT_BOOL = BeforeValidator(_not_bool)
-
-Real = Annotated[float, _FINITE, _NOT_BOOL]
-"""A finite float: inf and nan are refused everywhere in a spec."""
-PositiveFloat = Annotated[float, _FINITE, Field(gt=0), _NOT_BOOL]
-NonNegativeFloat = Annotated[float, _FINITE, Field(ge=0), _NOT_BOOL]
-NonPositiveFloat = Annotated[float, _FINITE, Field(le=0), _NOT_BOOL]
-Fraction = Annotated[float, _FINITE, Field(gt=0, le=1), _NOT_BOOL]
-Int = Annotated[int, _NOT_BOOL]
-PositiveInt = Annotated[int, Field(gt=0), _NOT_BOOL]
-NonNegativeInt = Annotated[int, Field(ge=0), _NOT_BOOL]
-
-Vector = Annotated[list[Real], Field(min_length=1, max_length=3), AfterValidator(_pad_to_3d)]
-"""1 to 3 numbers (x, y, z); missing trailing components are 0, stored as 3."""
-Corner = Annotated[list[Real], Field(min_length=1, max_length=3)]
-
-Identifier = Annotated[
-    str, AfterValidator(_identifier), Field(json_schema_extra={"pattern": _IDENTIFIER})
-]
-"""A name users write and refer to: letters, digits, _ and -, starting with a letter."""
 
 Variable = Literal[
     "csq", "nn_per_point", "J1", "sqrt_J2", "maxps", "eps_equiv", "epsdot_equiv",
@@ -142,21 +83,16 @@ STRENGTH_VARIABLES = frozenset(
 )
 
 VariableList = Annotated[
-    list[Variable], AfterValidator(_no_duplicates), Field(json_schema_extra={"uniqueItems": True})
+    list[Variable], AfterValidator(no_duplicates), Field(json_schema_extra={"uniqueItems": True})
 ]
 
-
-class _Model(BaseModel):
-    """Base of all spec models: unknown keys are errors, floats must be finite."""
-
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 # --- materials ---------------------------------------------------------------
 
 
-class LinearUsUp(_Model):
-    """Mie-Grueneisen EOS on a linear shock-particle velocity Hugoniot (MODEL.md section 3)."""
+class LinearUsUp(SpecModel):
+    """Mie-Grueneisen EOS on a linear shock-particle velocity Hugoniot (docs/model.md section 3)."""
 
     model: Literal["linear_us_up"] = Field(description="EOS model name.")
     c0: PositiveFloat = Field(description="Bulk sound speed at zero pressure (velocity).")
@@ -172,8 +108,8 @@ class LinearUsUp(_Model):
     )
 
 
-class ElasticPerfectlyPlastic(_Model):
-    """Hypoelastic deviatoric stress with a von Mises yield surface (MODEL.md section 4)."""
+class ElasticPerfectlyPlastic(SpecModel):
+    """Hypoelastic deviatoric stress with a von Mises yield surface (docs/model.md section 4)."""
 
     model_config = ConfigDict(populate_by_name=True, serialize_by_alias=True)
 
@@ -184,7 +120,7 @@ class ElasticPerfectlyPlastic(_Model):
     )
 
 
-class Elastic(_Model):
+class Elastic(SpecModel):
     """Hypoelastic deviatoric stress that never yields (strength without plasticity)."""
 
     model: Literal["elastic"] = Field(description="Strength model name.")
@@ -197,7 +133,7 @@ Strength = Annotated[Union[ElasticPerfectlyPlastic, Elastic], Field(discriminato
 """Strength model, selected by `model`; more models join this union."""
 
 
-class Materials(_Model):
+class Materials(SpecModel):
     """Named material parameter sets that regions refer to by name."""
 
     eos: dict[str, EOS] = Field(
@@ -212,7 +148,7 @@ class Materials(_Model):
 # --- geometry ----------------------------------------------------------------
 
 
-class Cylinder(_Model):
+class Cylinder(SpecModel):
     """Cylinder along y, centred at the origin: |x| <= radius, |y| <= length/2 in 2D."""
 
     type: Literal["cylinder"] = Field(description="Shape type.")
@@ -220,7 +156,7 @@ class Cylinder(_Model):
     length: PositiveFloat = Field(description="Length along y (length).")
 
 
-class Cone(_Model):
+class Cone(SpecModel):
     """Cone along y: base of `radius` at y = -length/2, apex at y = +length/2."""
 
     type: Literal["cone"] = Field(description="Shape type.")
@@ -228,7 +164,7 @@ class Cone(_Model):
     length: PositiveFloat = Field(description="Height from base to apex along y (length).")
 
 
-class Box(_Model):
+class Box(SpecModel):
     """Axis-aligned box from corner `lower` to corner `upper`; one component per dimension."""
 
     type: Literal["box"] = Field(description="Shape type.")
@@ -251,14 +187,14 @@ class Box(_Model):
         return self
 
 
-class Sphere(_Model):
+class Sphere(SpecModel):
     """Sphere (a disk in 2D) centred at the origin."""
 
     type: Literal["sphere"] = Field(description="Shape type.")
     radius: PositiveFloat = Field(description="Radius (length).")
 
 
-class Ring(_Model):
+class Ring(SpecModel):
     """Annulus centred at the origin: inner_radius <= r <= outer_radius (2D)."""
 
     type: Literal["ring"] = Field(description="Shape type.")
@@ -274,10 +210,10 @@ class Ring(_Model):
 
 
 Shape = Annotated[Union[Cylinder, Cone, Box, Sphere, Ring], Field(discriminator="type")]
-"""A region's shape, selected by `type`, in its own frame (MODEL.md section 8)."""
+"""A region's shape, selected by `type`, in its own frame (docs/model.md section 8)."""
 
 
-class Transform(_Model):
+class Transform(SpecModel):
     """One placement step: exactly one of `rotate` or `translate`, applied in list order."""
 
     model_config = ConfigDict(
@@ -304,7 +240,7 @@ class Transform(_Model):
         return {key: value for key, value in handler(self).items() if value is not None}
 
 
-class Region(_Model):
+class Region(SpecModel):
     """A body of particles: a shape, its initial state and its materials."""
 
     shape: Shape = Field(description="Geometry of the region, before `transforms`.")
@@ -332,81 +268,10 @@ class Region(_Model):
     )
 
 
-# --- coupling, particles, numerics -------------------------------------------
+# --- particles, numerics ----------------------------------------------------
 
 
-class DisconnectFactor(_Model):
-    """Partial coupling between two groups in tension: w_ij = 1 - factor (MODEL.md section 5)."""
-
-    groups: Annotated[list[str], Field(min_length=2, max_length=2)] = Field(
-        description="The two (different) group names this factor applies to, in either order."
-    )
-    factor: Real = Field(
-        description="Disconnect factor f: 0 fully coupled, 1 fully disconnected; values outside "
-        "[0, 1] are allowed (over-coupling, or pushing apart in tension)."
-    )
-
-    @field_validator("groups")
-    @classmethod
-    def _two_different(cls, groups: list[str]) -> list[str]:
-        if groups[0] == groups[1]:
-            raise ValueError(f"the two groups must differ (got {groups[0]!r} twice)")
-        return groups
-
-
-class Coupling(_Model):
-    """How groups of regions interact across their interfaces (MODEL.md sections 5-6).
-
-    Either name a `mode` (what a study sweeps) or give the SPHINX settings
-    (`disconnect_objects`, `factors`) directly; not both.
-    """
-
-    mode: Literal["welded", "disconnected", "partial"] | None = Field(
-        default=None,
-        description="Shorthand for the group coupling: `welded` (no disconnects), "
-        "`disconnected` (every group pair at factor 1), `partial` (every group pair at "
-        "`factor`). Absent: use `disconnect_objects` and `factors` as in SPHINX.",
-    )
-    factor: Real | None = Field(
-        default=None,
-        description="The disconnect factor of mode `partial`, for every group pair: 0 fully "
-        "coupled, 1 fully disconnected; values outside [0, 1] are allowed.",
-    )
-    disconnect_objects: bool = Field(
-        default=False,
-        description="Weaken pairs in tension between particles of different groups.",
-    )
-    factors: list[DisconnectFactor] = Field(
-        default=[],
-        description="Disconnect factor per group pair; a pair without one is fully "
-        "disconnected. Needs `disconnect_objects`.",
-    )
-    disconnect_damage: bool = Field(
-        default=False, description="Cut pairs in tension where either particle has failed."
-    )
-    tension: Literal["normal_stress", "pressure", "separation"] = Field(
-        default="normal_stress",
-        description="Criterion deciding that a pair is in tension: its normal stress, the "
-        "pressure sum, or the pair opening.",
-    )
-    failure: Literal["none", "pmin"] = Field(
-        default="none",
-        description="Failure model: `none` (pressure cutoff only) or `pmin` (a particle "
-        "reaching pmin is failed from then on).",
-    )
-
-    def group_factors(self, groups: list[str]) -> dict[frozenset[str], float]:
-        """The disconnect factor of every pair of distinct groups; empty when welded."""
-        if self.mode == "welded" or (self.mode is None and not self.disconnect_objects):
-            return {}
-        default = self.factor if self.mode == "partial" else 1.0
-        out = {frozenset((a, b)): default for a in groups for b in groups if a < b}
-        for item in self.factors:
-            out[frozenset(item.groups)] = item.factor
-        return out
-
-
-class Particles(_Model):
+class Particles(SpecModel):
     """How many particles, on which lattice: give `nparticles` or `spacing`, not both."""
 
     nparticles: PositiveInt | None = Field(
@@ -442,8 +307,8 @@ class Particles(_Model):
         return self
 
 
-class Smoothing(_Model):
-    """Smoothing length h (MODEL.md section 7)."""
+class Smoothing(SpecModel):
+    """Smoothing length h (docs/model.md section 7)."""
 
     h_inp: PositiveFloat = Field(
         default=1.5, description="Smoothing length in units of the initial lattice spacing."
@@ -465,8 +330,8 @@ class Smoothing(_Model):
         return self
 
 
-class Viscosity(_Model):
-    """Monaghan-Gingold artificial viscosity (MODEL.md section 2)."""
+class Viscosity(SpecModel):
+    """Monaghan-Gingold artificial viscosity (docs/model.md section 2)."""
 
     alpha: NonNegativeFloat = Field(default=1.0, description="Linear (bulk) coefficient.")
     beta: NonNegativeFloat = Field(default=2.0, description="Quadratic (von Neumann-Richtmyer) coefficient.")
@@ -475,7 +340,7 @@ class Viscosity(_Model):
     )
 
 
-class ArtificialStress(_Model):
+class ArtificialStress(SpecModel):
     """Repulsion between particles in tension (Monaghan 2000; Gray, Monaghan & Swift 2001)."""
 
     epsilon: PositiveFloat = Field(
@@ -486,8 +351,8 @@ class ArtificialStress(_Model):
     )
 
 
-class Verification(_Model):
-    """An exact reference the run is compared with at its end (``sphstudy.verification``)."""
+class Verification(SpecModel):
+    """An exact reference the run is compared with at its end (``sphstudy.verify.measures``)."""
 
     reference: Literal["planar_impact"] = Field(
         description="`planar_impact`: a flyer box moving along +x onto a target box at rest "
@@ -498,8 +363,8 @@ class Verification(_Model):
     target: str = Field(default="target", description="Name of the target region.")
 
 
-class Control(_Model):
-    """When to stop and how to choose the time step (MODEL.md section 7)."""
+class Control(SpecModel):
+    """When to stop and how to choose the time step (docs/model.md section 7)."""
 
     max_time: PositiveFloat = Field(description="End time of the run.")
     max_steps: PositiveInt | None = Field(
@@ -547,15 +412,15 @@ class Control(_Model):
 # --- output ------------------------------------------------------------------
 
 
-class History(_Model):
-    """Global and per-region sums over time (MODEL.md section 9)."""
+class History(SpecModel):
+    """Global and per-region sums over time (docs/model.md section 9)."""
 
     interval: NonNegativeFloat = Field(
         default=0.0, description="Time between history records; 0 means every step."
     )
 
 
-class Probe(_Model):
+class Probe(SpecModel):
     """Variables recorded over time at one point."""
 
     name: Identifier = Field(description="Probe name, unique among probes.")
@@ -570,7 +435,7 @@ class Probe(_Model):
     )
 
 
-class Snapshots(_Model):
+class Snapshots(SpecModel):
     """Per-particle fields at intervals, plus positions, velocity, region and group."""
 
     interval: PositiveFloat | None = Field(
@@ -582,7 +447,7 @@ class Snapshots(_Model):
     )
 
 
-class Restart(_Model):
+class Restart(SpecModel):
     """Dumps from which a run can resume with the same answer."""
 
     interval: PositiveFloat | None = Field(
@@ -590,8 +455,8 @@ class Restart(_Model):
     )
 
 
-class Output(_Model):
-    """What the run writes (MODEL.md section 9)."""
+class Output(SpecModel):
+    """What the run writes (docs/model.md section 9)."""
 
     history: History = Field(default=History(), description="History records.")
     probes: list[Probe] = Field(default=[], description="Point probes.")
@@ -614,7 +479,7 @@ class Output(_Model):
 # --- the run spec ------------------------------------------------------------
 
 
-class RunSpec(_Model):
+class RunSpec(SpecModel):
     """One SPH run: materials, regions, numerics and output, in the spec's unit system."""
 
     title: str = Field(default="sphstudy run", description="Title written into the outputs.")
@@ -690,9 +555,21 @@ class RunSpec(_Model):
         """True when at least one region has a strength model."""
         return any(region.strength is not None for region in self.regions.values())
 
+    @property
+    def coupling_table(self) -> CouplingTable:
+        """The group coupling, normalised (``spec.coupling``)."""
+        return self.coupling.table(list(self.groups))
+
     def to_json(self) -> str:
         """The full spec as JSON, with field names as users write them (`yield`)."""
         return self.model_dump_json(by_alias=True)
+
+    def canonical_json(self) -> str:
+        """The JSON that identifies the run: :meth:`to_json` with the coupling replaced by
+        its normalised table, so every spelling of one coupling is one run."""
+        data = self.model_dump(mode="json", by_alias=True)
+        data["coupling"] = self.coupling_table.model_dump(mode="json")
+        return json.dumps(data, separators=(",", ":"))
 
 
 # --- whole-spec checks: each yields (location, reason) -----------------------
@@ -796,8 +673,9 @@ def _check_coupling(spec: RunSpec) -> Iterator[Problem]:
                     "a mode or disconnect_objects/factors")
         if coupling.mode == "partial" and coupling.factor is None:
             yield ("coupling", "factor"), "mode 'partial' needs a factor"
-    if coupling.factor is not None and coupling.mode != "partial":
-        yield ("coupling", "factor"), "a factor applies to mode 'partial' only"
+    if coupling.factor is not None and coupling.mode is None:
+        yield ("coupling", "factor"), (
+            "a factor needs mode 'partial' (or give factors per group pair)")
     if coupling.factors and not coupling.disconnect_objects:
         yield ("coupling", "factors"), "factors given but disconnect_objects is false"
     disconnects = coupling.mode in ("disconnected", "partial") or coupling.disconnect_objects

@@ -27,8 +27,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from rich.table import Table
 
-from .convergence import convergence_lines
-from .stability import CRITERIA
+from ..verify.convergence import convergence_lines
+from ..verify.stability import CRITERIA
 
 __all__ = ["CURVES", "METRICS", "case_table", "plot_curves", "plot_error_vs_time",
            "plot_metrics", "plot_stability_map", "study_axes", "write_report"]

@@ -11,8 +11,8 @@ import xarray as xr
 from solver import derived, diagnostics
 from solver.coupling import CROSS, CUT
 
-from .units import unit
-from .variables import HISTORY, INTERFACE, PAIR_COUNTS, PARTICLE
+from ..units import unit
+from ..variables import HISTORY, INTERFACE, PAIR_COUNTS, PARTICLE
 
 AXES = ("x", "y", "z")
 

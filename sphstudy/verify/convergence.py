@@ -22,7 +22,7 @@ import numpy as np
 import xarray as xr
 from rich.table import Table
 
-from .verification import MEASURES
+from .measures import MEASURES
 
 __all__ = ["RESOLUTION", "Line", "convergence_lines", "convergence_table", "fit_power"]
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import xarray as xr
 
-from . import __version__
+from .. import __version__
 
 CONVENTIONS = "CF-1.10"
 

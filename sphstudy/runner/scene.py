@@ -9,14 +9,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver import geometry
-from solver.coupling import TENSION_CODES
-from solver.kernels import KERNEL_CODES
-from solver.materials import material_row
-from solver.simulation import Numerics, State
+from solver import KERNEL_CODES, TENSION_CODES, Numerics, PairCoupling, State, material_row
 
-from .errors import SpecError
-from .spec import MAX_PARTICLES, RunSpec
+from ..spec import MAX_PARTICLES, RunSpec, SpecError
+from . import geometry
 
 #: Default runaway threshold: this many times the fastest initial speed plus signal speed.
 RUNAWAY_FACTOR = 10.0
@@ -33,7 +29,7 @@ class Scene:
     group_names: list
     region_group: np.ndarray  # group index of each region, -1 for none
     spacing: float
-    factors: np.ndarray  # disconnect factor F[a, b] of each group pair
+    coupling: PairCoupling
 
 
 def _placed(region):
@@ -109,13 +105,11 @@ def build_scene(spec: RunSpec) -> Scene:
     for g, members in enumerate(spec.groups.values()):
         for member in members:
             region_group[names.index(member)] = g
-    coupling = spec.coupling
-    pair_factors = coupling.group_factors(group_names)
-    factors = np.zeros((max(len(group_names), 1),) * 2)
-    for a, ga in enumerate(group_names):
-        for b, gb in enumerate(group_names):
-            if a != b and pair_factors:
-                factors[a, b] = pair_factors[frozenset((ga, gb))]
+    coupling = spec.coupling_table
+    pair_coupling = PairCoupling(
+        weights=np.array(coupling.weights) if group_names else np.ones((1, 1)),
+        objects=coupling.disconnects, criterion=TENSION_CODES[coupling.tension],
+        cut_damaged=coupling.disconnect_damage)
 
     wanted = requested_variables(spec)
     state = State.create(
@@ -135,8 +129,6 @@ def build_scene(spec: RunSpec) -> Scene:
         sum_density=spec.density_method == "sum_mW",
         max_velocity=ctl.max_velocity if ctl.max_velocity is not None else vmax,
         min_dt=ctl.min_dt if ctl.min_dt is not None else 0.0,
-        objects=bool(pair_factors), cut_damaged=coupling.disconnect_damage,
-        criterion=TENSION_CODES[coupling.tension],
         stress_epsilon=spec.artificial_stress.epsilon if spec.artificial_stress else 0.0,
         stress_n=spec.artificial_stress.n if spec.artificial_stress else 4.0)
-    return Scene(state, table, numerics, names, group_names, region_group, spacing, factors)
+    return Scene(state, table, numerics, names, group_names, region_group, spacing, pair_coupling)

@@ -1,0 +1,1 @@
+"""Files from and for other tools: SPHINX deck import, atomic writes."""

@@ -1,0 +1,326 @@
+"""Expansion of a study into its cases, each a validated run spec with a key.
+
+Every case is the base spec with its fields set, validated by ``parse_spec`` before
+anything runs. Cases whose specs are the same run (equal ``RunSpec.canonical_json()``,
+in which the coupling is its normalised table) share one run; a case's key is the first
+16 hex digits of the sha256 of that JSON.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Union, get_args, get_origin
+
+import pydantic
+from pydantic import BaseModel
+
+from ..spec import RunSpec, SpecError
+from ..spec.errors import from_validation_error
+from ..spec.loading import load_yaml, parse_spec, read_text
+from .spec import StudySpec
+
+#: Longest list of problems printed for failing cases (the rest are counted).
+MAX_CASE_PROBLEMS = 40
+
+# --- expansion -------------------------------------------------------------------
+
+
+@dataclass
+class Dimension:
+    """One dimension of the study: a single axis, or a zip group of axes."""
+
+    name: str
+    fields: list[str]
+    values: dict[str, list[Any]]  # field -> values along this dimension
+    coords: dict[str, str]  # field -> coordinate name
+
+    @property
+    def size(self) -> int:
+        return len(next(iter(self.values.values())))
+
+
+@dataclass
+class Case:
+    """One point of the study grid and the run spec it resolves to."""
+
+    index: tuple[int, ...]
+    values: dict[str, Any]
+    spec: RunSpec
+    key: str
+    data: dict[str, Any]  # the run-spec mapping the spec was validated from
+
+    def label(self) -> str:
+        return ", ".join(f"{f}={_short(v)}" for f, v in self.values.items())
+
+
+@dataclass
+class Study:
+    """An expanded study: its spec, dimensions and every case (duplicates included)."""
+
+    spec: StudySpec
+    source: str | None
+    base: dict[str, Any]
+    dims: list[Dimension]
+    cases: list[Case]
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(d.size for d in self.dims)
+
+    def unique(self) -> dict[str, RunSpec]:
+        """Key -> spec of each distinct run, in first-case order."""
+        out: dict[str, RunSpec] = {}
+        for case in self.cases:
+            out.setdefault(case.key, case.spec)
+        return out
+
+    def unique_cases(self) -> dict[str, Case]:
+        """Key -> the first case of each distinct run."""
+        out: dict[str, Case] = {}
+        for case in self.cases:
+            out.setdefault(case.key, case)
+        return out
+
+
+def _short(value: Any) -> str:
+    text = json.dumps(value) if not isinstance(value, str) else value
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def case_key(spec: RunSpec) -> str:
+    """The key of a run: 16 hex digits of the sha256 of its canonical JSON."""
+    return hashlib.sha256(spec.canonical_json().encode()).hexdigest()[:16]
+
+
+def _split(path: str) -> list[str | int]:
+    return [int(p) if p.lstrip("-").isdigit() else p for p in path.split(".")]
+
+
+def _unwrap(annotation: Any) -> list[Any]:
+    """The concrete types an annotation can hold (Annotated, Optional and unions opened)."""
+    origin = get_origin(annotation)
+    if origin is Annotated:
+        return _unwrap(get_args(annotation)[0])
+    if origin is Union or str(origin) == "<class 'types.UnionType'>":
+        return [t for arg in get_args(annotation) for t in _unwrap(arg) if t is not type(None)]
+    return [annotation]
+
+
+def _check_field_path(path: str, base: dict[str, Any]) -> str | None:
+    """Why `path` is not a field of a run spec (None when it is one)."""
+    parts = _split(path)
+    if any(p == "" for p in parts):
+        return "is not a dotted field path"
+    types: list[Any] = [RunSpec]
+    node: Any = base
+    walked: list[str] = []
+    for part in parts:
+        here = ".".join(walked) or "the run spec"
+        nxt: list[Any] = []
+        found_any = False
+        for t in types:
+            origin = get_origin(t)
+            if isinstance(t, type) and issubclass(t, BaseModel):
+                for name, info in t.model_fields.items():
+                    if part in (name, info.alias):
+                        nxt.extend(_unwrap(info.annotation))
+                        found_any = True
+            elif origin is dict:
+                if isinstance(node, dict) and part in node:
+                    nxt.extend(_unwrap(get_args(t)[1]))
+                    found_any = True
+            elif origin is list:
+                if isinstance(part, int) and isinstance(node, list) and -len(node) <= part < len(node):
+                    nxt.extend(_unwrap(get_args(t)[0]))
+                    found_any = True
+        if not found_any:
+            if any(get_origin(t) is dict for t in types):
+                known = ", ".join(repr(k) for k in node) if isinstance(node, dict) else "none"
+                return f"unknown entry {part!r} in {here} (the base spec has: {known})"
+            if any(get_origin(t) is list for t in types):
+                size = len(node) if isinstance(node, list) else 0
+                return f"{part!r} is not an index of {here} (the base spec has {size} items)"
+            names = sorted({n for t in types if isinstance(t, type) and issubclass(t, BaseModel)
+                            for n, i in t.model_fields.items() for n in [i.alias or n]})
+            if names:
+                return f"unknown field {part!r} in {here} (known: {', '.join(names)})"
+            return f"{here} is a value, it has no field {part!r}"
+        types = nxt
+        walked.append(str(part))
+        if isinstance(node, dict):
+            node = node.get(part)
+        elif isinstance(node, list) and isinstance(part, int) and -len(node) <= part < len(node):
+            node = node[part]
+        else:
+            node = None
+    return None
+
+
+def _set(data: dict[str, Any], path: str, value: Any) -> None:
+    *parents, last = _split(path)
+    node: Any = data
+    for part in parents:
+        if isinstance(node, dict):
+            if not isinstance(node.get(part), (dict, list)):
+                node[part] = {}
+            node = node[part]
+        else:
+            node = node[part]
+    node[last] = copy.deepcopy(value)
+
+
+_RESERVED = {"time", "region", "axis", "group", "group_pair", "count", "component", "case"}
+
+
+def _dimension_names(spec: StudySpec) -> tuple[list[tuple[str, list[int]]], dict[str, str]]:
+    """[(dimension name, axis indexes)] and field -> coordinate name."""
+    groups: list[tuple[str | None, list[int]]] = []
+    by_zip: dict[str, int] = {}
+    for i, axis in enumerate(spec.axes):
+        if axis.zip is None:
+            groups.append((None, [i]))
+        elif axis.zip in by_zip:
+            groups[by_zip[axis.zip]][1].append(i)
+        else:
+            by_zip[axis.zip] = len(groups)
+            groups.append((axis.zip, [i]))
+    fields = [a.field for a in spec.axes]
+    last = [f.split(".")[-1] for f in fields]
+    zip_names = set(by_zip)
+    coord: dict[str, str] = {}
+    for f, short in zip(fields, last):
+        clash = (last.count(short) > 1 or short in _RESERVED or short.isdigit()
+                 or (short in zip_names and not any(
+                     a.zip == short and a.field == f for a in spec.axes)))
+        coord[f] = f.replace(".", "_") if clash else short
+    dims = []
+    for name, members in groups:
+        dims.append((name if name is not None else coord[spec.axes[members[0]].field], members))
+    return dims, coord
+
+
+def expand_study(spec: StudySpec, base: dict[str, Any] | None, source: str | None = None,
+                 case_bases: list[dict[str, Any]] | None = None) -> Study:
+    """Every case of `spec` over the `base` run-spec mapping (and the bases of its named
+    cases, `case_bases`, one per `spec.cases`); a `SpecError` lists all problems."""
+    problems: list[tuple[str, str]] = []
+    case_bases = case_bases or []
+    bases = case_bases or [base]
+    for i, entry in enumerate(spec.cases):
+        for f in entry.set:
+            reason = _check_field_path(f, case_bases[i])
+            if reason:
+                problems.append((f"cases.{i}.set", f"{f}: {reason}"))
+    seen_fields: dict[str, int] = {}
+    for i, axis in enumerate(spec.axes):
+        reason = next(filter(None, (_check_field_path(axis.field, b) for b in bases)), None)
+        if reason:
+            problems.append((f"axes.{i}.field", f"{axis.field}: {reason}"))
+        if axis.field in seen_fields:
+            problems.append((f"axes.{i}.field",
+                             f"{axis.field} is already swept by axes.{seen_fields[axis.field]}"))
+        seen_fields.setdefault(axis.field, i)
+    dim_groups, coord = _dimension_names(spec)
+    for name, members in dim_groups:
+        lengths = {spec.axes[i].field: len(spec.axes[i].resolved_values()) for i in members}
+        if len(set(lengths.values())) > 1:
+            detail = ", ".join(f"{f} has {n}" for f, n in lengths.items())
+            problems.append((f"axes.{members[0]}.zip",
+                             f"zipped axes of {name!r} must have equal lengths ({detail})"))
+    if problems:
+        raise SpecError(problems, source)
+
+    dims = [Dimension(name, [spec.axes[i].field for i in members],
+                      {spec.axes[i].field: spec.axes[i].resolved_values() for i in members},
+                      {spec.axes[i].field: coord[spec.axes[i].field] for i in members})
+            for name, members in dim_groups]
+    order = [a.field for a in spec.axes]
+    if spec.cases:
+        dims.insert(0, Dimension("case", ["case"], {"case": [c.name for c in spec.cases]},
+                                 {"case": "case"}))
+        order.insert(0, "case")
+    cases: list[Case] = []
+    case_problems: dict[tuple[str, str], None] = {}
+    for index in itertools.product(*(range(d.size) for d in dims)):
+        values = {f: d.values[f][k] for d, k in zip(dims, index) for f in d.fields}
+        values = {f: values[f] for f in order}
+        if spec.cases:
+            entry = spec.cases[index[0]]
+            data = copy.deepcopy(case_bases[index[0]])
+            for f, v in entry.set.items():
+                _set(data, f, v)
+        else:
+            data = copy.deepcopy(base)
+        for f, v in values.items():
+            if f != "case":
+                _set(data, f, v)
+        label = ", ".join(f"{f}={_short(v)}" for f, v in values.items())
+        try:
+            run_spec = parse_spec(data)
+        except SpecError as exc:
+            for path, reason in exc.problems:
+                case_problems.setdefault((path, f"case {label}: {reason}"), None)
+            continue
+        cases.append(Case(tuple(index), values, run_spec, case_key(run_spec), data))
+    if case_problems:
+        items = list(case_problems)
+        if len(items) > MAX_CASE_PROBLEMS:
+            items = items[:MAX_CASE_PROBLEMS] + [("", f"... and {len(items) - MAX_CASE_PROBLEMS} "
+                                                      "more problems in other cases")]
+        raise SpecError(items, source)
+    return Study(spec, source, base, dims, cases)
+
+
+def _load_base(ref: str | dict[str, Any], base_dir: str | Path | None, source: str | None,
+               loc: str) -> dict[str, Any]:
+    """A base run-spec mapping from a path (relative to `base_dir`) or a mapping, checked
+    to be a valid spec itself (its own errors name its own file)."""
+    if not isinstance(ref, str):
+        return copy.deepcopy(ref)
+    base_path = Path(base_dir or ".") / ref
+    base_source = str(base_path)
+    base = load_yaml(read_text(base_path, "run spec"), base_source)
+    if not isinstance(base, dict):
+        raise SpecError([(loc, f"{base_source} does not hold a mapping of spec fields")], source)
+    try:
+        parse_spec(base, base_source)
+    except SpecError as exc:
+        raise SpecError([(loc, line) for line in exc.lines()], source) from None
+    return base
+
+
+def parse_study(data: Any, source: str | None = None, base_dir: str | Path | None = None) -> Study:
+    """Validate and expand already-parsed study data; `base_dir` resolves base paths."""
+    if not isinstance(data, dict):
+        what = "the file is empty" if data is None else f"got a {type(data).__name__}"
+        raise SpecError([("", f"expected a mapping of study fields at top level; {what}")], source)
+    try:
+        spec = StudySpec.model_validate(data)
+    except pydantic.ValidationError as exc:
+        raise from_validation_error(exc, source, data) from None
+    base = None if spec.base is None else _load_base(spec.base, base_dir, source, "base")
+    loaded: dict[str, dict[str, Any]] = {}  # cases sharing a base file read it once
+    case_bases = []
+    for i, entry in enumerate(spec.cases):
+        if entry.base is None:
+            case_bases.append(copy.deepcopy(base))
+        elif isinstance(entry.base, str):
+            if entry.base not in loaded:
+                loaded[entry.base] = _load_base(entry.base, base_dir, source, f"cases.{i}.base")
+            case_bases.append(copy.deepcopy(loaded[entry.base]))
+        else:
+            case_bases.append(_load_base(entry.base, base_dir, source, f"cases.{i}.base"))
+    return expand_study(spec, base, source, case_bases)
+
+
+def load_study(path: str | Path) -> Study:
+    """Read, validate and expand a YAML study spec; a `SpecError` names every problem."""
+    source = str(path)
+    text = read_text(path, "study")
+    return parse_study(load_yaml(text, source), source, Path(path).parent)
+
