@@ -1,17 +1,19 @@
-"""Per-particle output variables (MODEL.md section 9), computed only when asked for.
+"""Per-particle output variables (docs/model.md section 9), computed only when asked for.
 
-Each function takes the state, the material table and the particle indices wanted (all
-particles for a snapshot, one for a Lagrangian probe). Stress quantities are those of
-the full 3D tensor: plane strain in 2D, uniaxial strain in 1D.
+One function per variable, each taking a :class:`Fields` of the particles wanted (all of
+them for a snapshot, one for a Lagrangian probe), which computes the pressure and the
+deviator once for all the variables that need them. Which output variable a function
+computes is declared with the variable (``sphstudy.variables``). Stress quantities are
+those of the full 3D tensor: plane strain in 2D, uniaxial strain in 1D.
 """
+
+from functools import cached_property
 
 import numpy as np
 
 from . import eos
 from .materials import SHEAR, YIELD
 
-#: Output variables that need a deviatoric stress.
-STRENGTH_VARIABLES = ("sqrt_J2", "stressd", "eps_equiv", "epsdot_equiv", "yield", "shear_modulus")
 #: Components of ``stressd``, in output order.
 STRESS_COMPONENTS = ("xx", "yy", "zz", "xy")
 
@@ -62,47 +64,100 @@ def _equivalent_strain_rate(state, idx):
     return np.sqrt(np.maximum(2.0 / 3.0 * sq, 0.0))
 
 
-def particle_variables(state, table, names, idx):
-    """Dict of the requested variables for particles ``idx``."""
-    idx = np.asarray(idx)
-    need_eos = {"pressure", "csq", "J1", "maxps", "sigma_th"} & set(names)
-    p, csq = eos_now(state, table, idx) if need_eos else (None, None)
-    need_dev = {"sqrt_J2", "stressd", "maxps", "sigma_th"} & set(names)
-    dev = deviator3(state, idx) if need_dev else None
-    out = {}
-    for name in names:
-        if name == "pressure":
-            out[name] = p
-        elif name == "csq":
-            out[name] = csq
-        elif name == "density":
-            out[name] = state.rho[idx]
-        elif name == "energy":
-            out[name] = state.e[idx]
-        elif name == "h":
-            out[name] = state.h[idx]
-        elif name == "nn_per_point":
-            out[name] = state.nn[idx].astype(np.int32)
-        elif name == "J1":
-            out[name] = -3.0 * p
-        elif name == "sqrt_J2":
-            out[name] = np.sqrt(0.5 * (np.sum(dev[:, :3] ** 2, axis=1) + 2.0 * dev[:, 3] ** 2))
-        elif name == "stressd":
-            out[name] = dev
-        elif name == "maxps":
-            out[name] = _max_principal(p, dev)
-        elif name == "sigma_th":
-            out[name] = dev[:, 2] - p
-        elif name == "eps_equiv":
-            out[name] = state.eps_p[idx] if state.eps_p.shape[0] else np.zeros(len(idx))
-        elif name == "epsdot_equiv":
-            out[name] = _equivalent_strain_rate(state, idx)
-        elif name == "yield":
-            out[name] = table[state.mat[idx], YIELD]
-        elif name == "damage":
-            out[name] = state.damage[idx]
-        elif name == "shear_modulus":
-            out[name] = table[state.mat[idx], SHEAR]
-        else:
-            raise KeyError(f"no output variable {name!r}")
-    return out
+class Fields:
+    """Particles ``idx`` of a state, with the quantities several variables share."""
+
+    def __init__(self, state, table, idx):
+        self.state, self.table, self.idx = state, table, np.asarray(idx)
+
+    @cached_property
+    def _eos(self):
+        return eos_now(self.state, self.table, self.idx)
+
+    @property
+    def p(self):
+        return self._eos[0]
+
+    @cached_property
+    def dev(self):
+        return deviator3(self.state, self.idx)
+
+
+def pressure(f):
+    return f.p
+
+
+def csq(f):
+    return f._eos[1]
+
+
+def density(f):
+    return f.state.rho[f.idx]
+
+
+def energy(f):
+    return f.state.e[f.idx]
+
+
+def smoothing_length(f):
+    return f.state.h[f.idx]
+
+
+def neighbour_count(f):
+    return f.state.nn[f.idx].astype(np.int32)
+
+
+def first_invariant(f):
+    return -3.0 * f.p
+
+
+def sqrt_second_invariant(f):
+    d = f.dev
+    return np.sqrt(0.5 * (np.sum(d[:, :3] ** 2, axis=1) + 2.0 * d[:, 3] ** 2))
+
+
+def deviator(f):
+    return f.dev
+
+
+def max_principal_stress(f):
+    return _max_principal(f.p, f.dev)
+
+
+def out_of_plane_stress(f):
+    return f.dev[:, 2] - f.p
+
+
+def plastic_strain(f):
+    s = f.state
+    return s.eps_p[f.idx] if s.eps_p.shape[0] else np.zeros(len(f.idx))
+
+
+def equivalent_strain_rate(f):
+    return _equivalent_strain_rate(f.state, f.idx)
+
+
+def yield_stress(f):
+    return f.table[f.state.mat[f.idx], YIELD]
+
+
+def shear_modulus(f):
+    return f.table[f.state.mat[f.idx], SHEAR]
+
+
+def damage(f):
+    return f.state.damage[f.idx]
+
+
+#: The functions by name (what an output variable's ``compute`` refers to).
+COMPUTE = {fn.__name__: fn for fn in (
+    pressure, csq, density, energy, smoothing_length, neighbour_count, first_invariant,
+    sqrt_second_invariant, deviator, max_principal_stress, out_of_plane_stress,
+    plastic_strain, equivalent_strain_rate, yield_stress, shear_modulus, damage)}
+
+
+def particle_variables(state, table, functions, idx):
+    """``{name: values}`` for particles ``idx``; ``functions`` maps each output name to
+    the name of its function in :data:`COMPUTE`."""
+    fields = Fields(state, table, idx)
+    return {name: COMPUTE[fn](fields) for name, fn in functions.items()}

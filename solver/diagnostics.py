@@ -1,4 +1,4 @@
-"""Integral quantities for the history (MODEL.md section 9), probe sampling and the
+"""Integral quantities for the history (docs/model.md section 9), probe sampling and the
 particle-order measures of the stability checks."""
 
 import numpy as np

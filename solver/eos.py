@@ -1,4 +1,4 @@
-"""Mie-Grueneisen equation of state on a linear Us-Up Hugoniot (MODEL.md section 3).
+"""Mie-Grueneisen equation of state on a linear Us-Up Hugoniot (docs/model.md section 3).
 
 Material parameters live in one row of a table (see ``materials.py``) so that a
 particle's material is an integer index and one compiled loop serves all materials.

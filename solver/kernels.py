@@ -5,7 +5,7 @@ Kernels are selected by an integer code so that one compiled pair loop serves ev
 (the code is the same for every pair, so the branch is always predicted). The support
 radius is ``SUPPORT * h`` for all kernels, q = r / h in [0, 2].
 
-* ``CUBIC_SPLINE``: the M4 B-spline (Monaghan & Lattanzio 1985), MODEL.md's default.
+* ``CUBIC_SPLINE``: the M4 B-spline (Monaghan & Lattanzio 1985), docs/model.md's default.
 * ``WENDLAND_C2``, ``WENDLAND_C4``: Wendland (1995) functions as scaled by Dehnen & Aly
   (2012) to support 2h; in 1D the C2 and C4 functions of one dimension. Their Fourier
   transforms are positive, so they do not suffer the pairing instability of the cubic

@@ -1,4 +1,4 @@
-"""Particle state and the time integrator (MODEL.md section 7).
+"""Particle state and the time integrator (docs/model.md section 7).
 
 ``State`` holds every array a run needs, and nothing a scene does not use: the stress
 arrays have zero rows in a fluid scene, the plastic strain has zero rows unless asked
@@ -13,7 +13,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numba import njit, prange
 
-from . import eos, forces, neighbours, ordering, strength
+from . import diagnostics, eos, forces, neighbours, ordering, strength
 from .artificial_stress import artificial_stress
 from .coupling import NO_COUPLING, NSTATS
 from .kernels import CUBIC_SPLINE, kernel_w
@@ -22,7 +22,7 @@ from .materials import SHEAR
 
 @dataclass
 class Numerics:
-    """Numerical settings of a run (MODEL.md sections 2 and 7)."""
+    """Numerical settings of a run (docs/model.md sections 2 and 7)."""
 
     dim: int
     spacing: float
@@ -195,7 +195,7 @@ def _steer_smoothing(nn, target, m, rho, h_inp, dim, h):
 
 
 class Simulation:
-    """Advances a :class:`State` under the equations of MODEL.md sections 2-4 and 7."""
+    """Advances a :class:`State` under the equations of docs/model.md sections 2-4 and 7."""
 
     #: What the pair loop reads per particle (gathered into cell order by ``_pair_pass``).
     _PAIR_INPUTS = ("x", "v", "m", "rho", "h", "p", "c", "sig", "group", "damage", "R")
@@ -324,6 +324,13 @@ class Simulation:
             strength.stress_rate(s.S, s.grad, s.mat, self.table, s.damage, s.dS)
         if num.average_nn:
             _steer_smoothing(s.nn, float(num.average_nn), s.m, s.rho, num.h_inp, num.dim, s.h)
+
+    def nearest_neighbour_spacings(self, out):
+        """Distance of each particle to its nearest neighbour, in local spacings
+        ``(m / rho)^(1/dim)``, into ``out`` (the clumping check's measure)."""
+        s = self.state
+        cells = self._cells()  # h may have moved since the last pair pass
+        diagnostics.closest_pair_fraction(s.x, s.m, s.rho, s.h, *cells, out)
 
     def _lap(self, phase, t0):
         """Add the time since ``t0`` to ``phase``; return now."""

@@ -1,4 +1,4 @@
-"""Elastic-perfectly-plastic strength (MODEL.md section 4).
+"""Elastic-perfectly-plastic strength (docs/model.md section 4).
 
 The deviatoric stress ``S`` is stored as its in-plane (dim x dim) block. The
 out-of-plane parts follow from tracelessness: plane strain in 2D has

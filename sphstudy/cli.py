@@ -16,6 +16,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, ProgressColumn, TextColumn, TimeRemainingColumn
 from rich.text import Text
 
+from .io.atomic import write_text
 from .io.sphinx import import_file, render_spec_yaml
 from .runner import restart_path, run as run_spec
 from .runner.scene import build_scene
@@ -138,9 +139,7 @@ def import_sphinx(
         _fail(exc, deck)
     schema = Path(os.path.relpath(SCHEMA_DIR / "run_spec.schema.json", output.resolve().parent))
     text = render_spec_yaml(spec, warnings, deck.name, schema_path=schema.as_posix())
-    tmp = output.with_name(f".{output.name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(output)
+    write_text(output, text)
     for line in warnings:
         err.print(Text.assemble(("warning", "yellow"), f": {deck}: {line}"), highlight=False,
                   soft_wrap=True)

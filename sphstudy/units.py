@@ -1,4 +1,4 @@
-"""Unit strings of the two supported unit systems (MODEL.md section 1).
+"""Unit strings of the two supported unit systems (docs/model.md section 1).
 
 The solver is unit-agnostic; these only label the outputs. A quantity kind is mapped to
 the unit its numbers carry when the spec's inputs are in that system.

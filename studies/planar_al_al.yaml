@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../schemas/run_spec.schema.json
 # 1D planar impact, hydrodynamic: Al 6061-T6 flyer at 1 km/s onto Al 6061-T6.
-# Exact answer: the impedance match of MODEL.md section 10 (tests/test_planar.py).
+# Exact answer: the impedance match of docs/model.md section 10 (tests/test_planar.py).
 title: planar impact Al on Al, 1 km/s, hydro
 units: cgs
 dimension: 1

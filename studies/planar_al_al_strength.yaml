@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../schemas/run_spec.schema.json
 # 1D planar impact with strength: Al 6061-T6 flyer at 1 km/s onto Al 6061-T6.
-# Exact answers: elastic precursor speed c_L and HEL (MODEL.md section 10; tests/test_planar.py).
+# Exact answers: elastic precursor speed c_L and HEL (docs/model.md section 10; tests/test_planar.py).
 title: planar impact Al on Al, 1 km/s, elastic-perfectly-plastic
 units: cgs
 dimension: 1

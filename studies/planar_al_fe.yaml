@@ -1,7 +1,7 @@
 # yaml-language-server: $schema=../schemas/run_spec.schema.json
 # 1D planar impact, hydrodynamic: Al 6061-T6 flyer at 1 km/s onto Armco iron
 # (LASL Us-Up fit above the phase transition).
-# Exact answer: the impedance match of MODEL.md section 10 (tests/test_planar.py).
+# Exact answer: the impedance match of docs/model.md section 10 (tests/test_planar.py).
 title: planar impact Al on Fe, 1 km/s, hydro
 units: cgs
 dimension: 1

@@ -1,4 +1,4 @@
-"""Groups and disconnects (MODEL.md section 5): the pair weight, its effect on the force
+"""Groups and disconnects (docs/model.md section 5): the pair weight, its effect on the force
 across an interface, conservation for every factor, and f = 0 reproducing a welded run."""
 
 from pathlib import Path

@@ -1,4 +1,4 @@
-"""Tests of the Mie-Grueneisen / linear Us-Up equation of state (MODEL.md section 3).
+"""Tests of the Mie-Grueneisen / linear Us-Up equation of state (docs/model.md section 3).
 
 Every expected value is computed here from the formulas of the model, never taken from
 the solver: P_H = rho0 c0^2 eta / (1 - s eta)^2, e_H = P_H eta / (2 rho0) in compression,
@@ -196,7 +196,8 @@ def test_iron_isentrope_monotone_up_to_guard():
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "MODEL.md section 3 multiplies the thermal term by Gamma*rho with constant Gamma: on the "
+    "the solver still multiplies the thermal term by Gamma*rho with constant Gamma (the form "
+    "before docs/model.md section 3 was corrected; issue 15 changes the code): on the "
     "cold isentrope P ~ P_H (1 - Gamma (rho/rho0 - 1)/2), which for Al turns over at "
     "1.87 rho0 (118 GPa) and is negative beyond 2.19 rho0, well below the s*eta guard at "
     "3.41 rho0. The usual form Gamma*rho = gamma0*rho0 would not."))

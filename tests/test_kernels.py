@@ -1,4 +1,4 @@
-"""Tests of the kernels (MODEL.md section 2): the cubic B-spline and the Wendland C2 and
+"""Tests of the kernels (docs/model.md section 2): the cubic B-spline and the Wendland C2 and
 C4 options: normalisation, derivative, support and continuity.
 
 The kernel is a piecewise cubic in q = r/h with breaks at q = 1 and q = 2, so its moments

@@ -1,4 +1,4 @@
-"""Planar impact against the exact impedance match and HEL (MODEL.md section 10).
+"""Planar impact against the exact impedance match and HEL (docs/model.md section 10).
 
 The specs are the ones shipped in ``studies/``; the exact answers are computed here from
 the spec's own material parameters with ``sphstudy.verify.exact``.

@@ -1,6 +1,6 @@
 """Restart dumps, resume, refused restarts and unstable runs.
 
-A resumed run must equal the uninterrupted one bit for bit (MODEL.md section 9), whether
+A resumed run must equal the uninterrupted one bit for bit (docs/model.md section 9), whether
 it was interrupted in-process (Ctrl-C: the runner dumps and re-raises) or killed outright
 (SIGKILL: only the last periodic dump survives).
 """

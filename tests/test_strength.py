@@ -1,4 +1,4 @@
-"""Tests of elastic-perfectly-plastic strength (MODEL.md section 4): the von Mises radial
+"""Tests of elastic-perfectly-plastic strength (docs/model.md section 4): the von Mises radial
 return, the Jaumann stress rate, its objectivity under a rigid SPH rotation, and a body in
 uniform translation through the full integrator.
 

@@ -1,5 +1,5 @@
 """Every spec in ``studies/`` loads, builds and says where its schema is; the seed scene
-is the deck's scene (MODEL.md section 8) and conserves momentum and energy."""
+is the deck's scene (docs/model.md section 8) and conserves momentum and energy."""
 
 from pathlib import Path
 

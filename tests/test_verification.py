@@ -37,7 +37,7 @@ def test_symmetric_jumps_reproduce_the_impedance_match():
 
 
 def test_elastic_precursor_tends_to_the_linear_theory():
-    """The exact precursor differs from c_L and sigma_HEL of MODEL.md section 10 by
+    """The exact precursor differs from c_L and sigma_HEL of docs/model.md section 10 by
     O(Y / 2G) and tends to them as Y -> 0; each jump conserves mass, momentum, energy."""
     c_l = exact.longitudinal_speed(AL["rho0"], AL["c0"], G)
     for y in (2.9e9, 2.9e8, 2.9e7):

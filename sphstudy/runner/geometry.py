@@ -1,4 +1,4 @@
-"""Shapes, transforms and the shared particle lattice (MODEL.md section 8).
+"""Shapes, transforms and the shared particle lattice (docs/model.md section 8).
 
 A shape is centred at its own origin with its axis along y. A region is a shape moved
 by a sequence of rotations (degrees, about x then y then z) and translations, applied

@@ -5,14 +5,13 @@ global attributes and the validated spec as JSON, so the file alone says how it 
 Files are written under a temporary name and renamed, so a crash never leaves half a file.
 """
 
-import os
 import sys
 from datetime import datetime, timezone
-from pathlib import Path
 
 import xarray as xr
 
 from .. import __version__
+from ..io.atomic import write_with
 
 CONVENTIONS = "CF-1.10"
 
@@ -43,11 +42,5 @@ def build_tree(spec, scene, recorders, summary):
 
 
 def write_atomic(tree, path):
-    """Write ``tree`` (a DataTree or Dataset) to ``path`` via a temporary file beside it."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tree.to_netcdf(tmp, engine="netcdf4")
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    """Write ``tree`` (a DataTree or Dataset) to ``path`` as netCDF4, whole or not at all."""
+    write_with(path, lambda tmp: tree.to_netcdf(tmp, engine="netcdf4"))

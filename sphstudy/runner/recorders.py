@@ -8,11 +8,10 @@ long names at the end. The time loop only calls :meth:`Recorders.sample`.
 import numpy as np
 import xarray as xr
 
-from solver import derived, diagnostics
-from solver.coupling import CROSS, CUT
+from solver import CROSS, CUT, PAIR_COUNTS, derived, diagnostics
 
 from ..units import unit
-from ..variables import HISTORY, INTERFACE, PAIR_COUNTS, PARTICLE
+from ..variables import HISTORY, INTERFACE, PARTICLE
 
 AXES = ("x", "y", "z")
 
@@ -65,12 +64,16 @@ class Columns:
 
 
 def _attrs(table, name, system):
-    quantity, long_name = table[name]
-    return {"units": unit(system, quantity), "long_name": long_name}
+    return table[name].attrs(system)
+
+
+def _functions(names):
+    """Output name -> its ``solver.derived`` function, for ``particle_variables``."""
+    return {name: PARTICLE[name].compute for name in names}
 
 
 class History:
-    """Totals and per-region sums (MODEL.md section 9), plus wall time and EOS-limit count."""
+    """Totals and per-region sums (docs/model.md section 9), plus wall time and EOS-limit count."""
 
     def __init__(self, interval, nregion, interfaces=None):
         self.cadence = Cadence(interval)
@@ -188,9 +191,10 @@ class Probe:
     def _values(self, sim):
         s = sim.state
         if self.kind == "lagrangian":
-            vals = derived.particle_variables(s, sim.table, self.variables, [self.particle])
+            vals = derived.particle_variables(s, sim.table, _functions(self.variables), [self.particle])
             return {k: v[0] for k, v in vals.items()}
-        every = derived.particle_variables(s, sim.table, self.variables, np.arange(len(s.m)))
+        every = derived.particle_variables(s, sim.table, _functions(self.variables),
+                                            np.arange(len(s.m)))
         columns = [np.reshape(every[k], (len(s.m), -1)) for k in self.variables]
         out = diagnostics.interpolate(s.x, s.m, s.rho, s.h, np.column_stack(columns),
                                       self.position, sim.num.kernel)
@@ -236,7 +240,8 @@ class Snapshots:
         s = sim.state
         if not self.cadence.due(s.t, force) or (self.frames and self.frames[-1]["step"] == s.step):
             return
-        frame = derived.particle_variables(s, sim.table, self.variables, np.arange(len(s.m)))
+        frame = derived.particle_variables(s, sim.table, _functions(self.variables),
+                                           np.arange(len(s.m)))
         frame.update(time=s.t, step=s.step, position=s.x.copy(), velocity=s.v.copy())
         self.frames.append(frame)
         self.cadence.taken(s.t)

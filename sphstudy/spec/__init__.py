@@ -6,7 +6,8 @@ valid :class:`RunSpec` and never checks its fields again.
 
 from .errors import SpecError
 from .loading import dump_spec, load_spec, load_yaml, parse_spec
-from .models import MAX_PARTICLES, STRENGTH_VARIABLES, VARIABLES, RunSpec
+from .coupling import CouplingTable
+from .models import MAX_PARTICLES, VARIABLES, RunSpec
 
-__all__ = ["MAX_PARTICLES", "STRENGTH_VARIABLES", "VARIABLES", "RunSpec", "SpecError",
+__all__ = ["MAX_PARTICLES", "VARIABLES", "CouplingTable", "RunSpec", "SpecError",
            "dump_spec", "load_spec", "load_yaml", "parse_spec"]

@@ -25,6 +25,7 @@ from pydantic import (
     model_validator,
 )
 
+from ..variables import PARTICLE, SELECTABLE
 from .coupling import Coupling, CouplingTable
 from .errors import Loc, SpecProblems
 from .types import (Corner, Fraction, Identifier, Int, NonNegativeFloat, NonNegativeInt,
@@ -33,7 +34,6 @@ from .types import (Corner, Fraction, Identifier, Int, NonNegativeFloat, NonNega
 
 __all__ = [
     "MAX_PARTICLES",
-    "STRENGTH_VARIABLES",
     "VARIABLES",
     "Box",
     "Cone",
@@ -70,17 +70,9 @@ MAX_PARTICLES = 200_000_000
 _AXES = "xyz"
 
 
-Variable = Literal[
-    "csq", "nn_per_point", "J1", "sqrt_J2", "maxps", "eps_equiv", "epsdot_equiv",
-    "yield", "shear_modulus", "stressd", "sigma_th", "pressure", "density",
-    "energy", "damage", "h",
-]  # fmt: skip
-VARIABLES: tuple[str, ...] = Variable.__args__
-
-#: Output variables that only exist where a region has strength.
-STRENGTH_VARIABLES = frozenset(
-    {"sqrt_J2", "stressd", "eps_equiv", "epsdot_equiv", "yield", "shear_modulus"}
-)
+Variable = Literal[SELECTABLE]  # type: ignore[valid-type]
+"""A per-particle output variable (``sphstudy.variables.PARTICLE``)."""
+VARIABLES: tuple[str, ...] = SELECTABLE
 
 VariableList = Annotated[
     list[Variable], AfterValidator(no_duplicates), Field(json_schema_extra={"uniqueItems": True})
@@ -656,10 +648,12 @@ def _check_output_variables(spec: RunSpec) -> Iterator[Problem]:
     strength = spec.has_strength()
     for at, variables in _output_variable_lists(spec):
         for index, variable in enumerate(variables):
-            if variable in STRENGTH_VARIABLES and not strength:
+            needs = PARTICLE[variable].needs
+            if needs == "strength" and not strength:
                 yield (*at, index), f"{variable!r} needs a region with strength (none has one)"
-            if variable == "damage" and spec.coupling.failure == "none":
-                yield (*at, index), "'damage' needs a failure model (coupling.failure is 'none')"
+            if needs == "failure" and spec.coupling.failure == "none":
+                yield (*at, index), (f"{variable!r} needs a failure model "
+                                     "(coupling.failure is 'none')")
 
 
 def _check_coupling(spec: RunSpec) -> Iterator[Problem]:

@@ -13,7 +13,7 @@ values after a case's own end time (its last sample) are NaN. Probe series are n
 Per-case scalars: ``status`` (completed, unstable, failed or missing), ``reason``,
 ``case_key``, ``wall_time``, ``steps``, ``particle_steps_per_second``, ``end_time``, the
 stability classification and measures and any verification errors
-(``study.CASE_MEASURES``: ``classification``, ``error_l1``, ...), and
+(``variables.CASE``: ``classification``, ``error_l1``, ...), and
 ``final_<v>`` for ``v`` in interface_gap, com_separation and interface_coupled_fraction
 (per group_pair, at the case's last sample). Cases with the same key share their values.
 Numbers of a case without a result (failed) are NaN. The history's own ``wall_time``
@@ -31,8 +31,9 @@ import numpy as np
 import xarray as xr
 
 from .. import __version__
-from ..runner.output import write_atomic
-from .executors import CASE_MEASURES, case_outcome, case_path
+from ..io.atomic import write_with
+from ..variables import CASE as CASE_MEASURES
+from .executors import case_outcome, case_path
 from .expand import Study
 
 __all__ = ["FINAL_VARIABLES", "RESAMPLE_POINTS", "RESAMPLING", "SCALARS", "collect_study", "open_study",
@@ -197,10 +198,11 @@ def collect_study(study: Study, directory: str | Path, command: list[str] | None
            {"units": "1/s", "long_name": "particles times steps per wall-clock second"})
     scalar("end_time", [number(i, "end_time") for i in info],
            {**time_attrs, "long_name": "simulated time at the end of the case"})
-    for name, long_name in CASE_MEASURES.items():
+    for name, measure in CASE_MEASURES.items():
         present = [i[name] for i in info if name in i]
         if not present:
             continue
+        long_name = measure.long_name
         attrs = {"long_name": long_name}
         if name == "detected_time":
             attrs.update(time_attrs, long_name=long_name)
@@ -228,7 +230,8 @@ def write_study_dataset(study: Study, directory: str | Path,
                         command: list[str] | None = None) -> Path:
     """Collect the study and write ``DIR/study.nc`` (netCDF4) atomically; return its path."""
     path = study_path(directory)
-    write_atomic(collect_study(study, directory, command), path)
+    dataset = collect_study(study, directory, command)
+    write_with(path, lambda tmp: dataset.to_netcdf(tmp, engine="netcdf4"))
     return path
 
 

@@ -21,21 +21,9 @@ from typing import Any
 import multiprocessing
 
 from ..spec import RunSpec, SpecError, parse_spec
-from ..verify.measures import MEASURES as VERIFICATION_MEASURES
+from ..variables import CASE as CASE_MEASURES
 from .expand import Study
 
-#: Result attributes beyond the status that a study collects per case, with their long
-#: names (the stability classification and measures, and verification errors).
-CASE_MEASURES = {
-    "classification": "stable, or unstable: the reason, step and time it was detected",
-    "unstable_criterion": "the stability criterion that failed (empty when stable)",
-    "detected_time": "simulated time at which the failed criterion was detected",
-    "max_energy_error": "largest relative total-energy error seen",
-    "closest_pair": "closest particle pair seen, in local particle spacings",
-    "max_clumped_fraction": "largest fraction of particles seen in a clumped pair",
-    "eos_limited": "particle evaluations where the EOS held eta below s eta = 1",
-    **VERIFICATION_MEASURES,
-}
 
 def case_path(directory: str | Path, key: str) -> Path:
     """Where the result of case `key` goes in a study directory."""

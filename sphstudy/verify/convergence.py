@@ -2,7 +2,7 @@
 
 A verification study sweeps ``particles.spacing`` (the ``spacing`` dimension) and any
 method options (kernel, viscosity, h, or named cases); every case records the error
-measures of ``verification.MEASURES`` and its wall time. For each combination of the
+measures of ``variables.VERIFICATION`` and its wall time. For each combination of the
 other dimensions (a *line*) this module fits, by least squares in log-log over the
 cases with a finite positive error:
 
@@ -22,7 +22,7 @@ import numpy as np
 import xarray as xr
 from rich.table import Table
 
-from .measures import MEASURES
+from ..variables import VERIFICATION as MEASURES
 
 __all__ = ["RESOLUTION", "Line", "convergence_lines", "convergence_table", "fit_power"]
 

@@ -1,4 +1,4 @@
-"""Exact references the verification compares against (MODEL.md section 10).
+"""Exact references the verification compares against (docs/model.md section 10).
 
 Planar impact of two linear Us-Up Hugoniots (the impedance match), the elastic
 precursor of an elastic-perfectly-plastic solid in uniaxial strain, and the full wave
@@ -81,7 +81,7 @@ class Wave:
 def _stress(row, rho, e):
     """``-sigma_xx`` of a material row in uniaxial-strain compression from rest.
 
-    ``P`` is the solver's own EOS (MODEL.md section 3; the definition, not a numerical
+    ``P`` is the solver's own EOS (docs/model.md section 3; the definition, not a numerical
     method); the deviator is the Jaumann rate integrated in uniaxial strain,
     ``-S_xx = (4G/3) ln(rho / rho0)``, held at ``2Y/3`` once yielded.
     """
@@ -145,7 +145,7 @@ def symmetric_impact(row, velocity):
     By symmetry the interface moves at ``V/2``. With strength, an elastic precursor takes
     the target to yield (density ``rho0 exp(Y / 2G)``) and a plastic shock brings it to
     ``V/2``, unless ``V/2`` is reached elastically (one elastic shock). Returns the waves,
-    fastest first. The linear ``sigma_HEL = (K + 4G/3) Y / (2G)`` of MODEL.md section 10
+    fastest first. The linear ``sigma_HEL = (K + 4G/3) Y / (2G)`` of docs/model.md section 10
     is this precursor's stress to first order in ``Y / 2G``.
     """
     rest = Wave(0.0, 0.0, 0.0, row[RHO0], 0.0)

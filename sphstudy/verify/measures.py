@@ -17,23 +17,17 @@ line, where the state is uniaxial strain until lateral release arrives). Measure
 
 import numpy as np
 
-from ..runner.scene import material_table_row
 from . import exact
 
 #: Narrowest state, in smoothing lengths h_inp x spacing, whose plateau is measured.
 RESOLVED = 4.0
 
-#: The error measures a verified run records, with their long names.
-MEASURES = {
-    "error_l1": "L1 error of the particle-velocity profile over the impact speed",
-    "error_plateau": "largest relative error of the plateau stresses behind the waves",
-}
 
 
-def _waves(spec, velocity):
+def _waves(spec, scene, velocity):
     ver = spec.verification
     flyer, target = spec.regions[ver.flyer], spec.regions[ver.target]
-    frow, trow = material_table_row(spec, flyer), material_table_row(spec, target)
+    frow, trow = (scene.table[scene.region_names.index(n)] for n in (ver.flyer, ver.target))
     if flyer.strength is None and target.strength is None:
         return exact.hydro_impact(frow, trow, velocity)
     waves = exact.symmetric_impact(trow, velocity)
@@ -55,7 +49,7 @@ def errors(spec, scene, state):
     u = state.v[select, 0]
     stress = state.p[select] - (state.S[select, 0, 0] if state.strength else 0.0)
     volume = state.m[select] / state.rho[select]
-    target_waves, flyer_waves = _waves(spec, velocity)
+    target_waves, flyer_waves = _waves(spec, scene, velocity)
     t = state.t
     u_exact, _ = exact.planar_fields(x, t, velocity, target_waves, flyer_waves)
     l1 = float(np.sum(volume * np.abs(u - u_exact)) / (velocity * np.sum(volume)))

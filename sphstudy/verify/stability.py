@@ -4,7 +4,7 @@ The solver itself stops a run on non-finite values, runaway velocity and time-st
 collapse (``Simulation._check``, every step). This module adds, between steps:
 
 * ``eos_singularity`` -- the EOS had to hold eta below the Hugoniot singularity
-  ``s eta = 1`` (every step; MODEL.md section 3);
+  ``s eta = 1`` (every step; docs/model.md section 3);
 * ``energy`` -- ``|E(t) - E(0)|`` over the largest ``KE + |IE|`` seen so far (the energy
   in play: a body released from rest starts with none) above ``control.energy_tolerance``;
 * ``clumping`` -- more than ``control.clump_fraction`` of the particles have a neighbour
@@ -19,9 +19,6 @@ way, so a stable run says how close it came.
 """
 
 import numpy as np
-
-from solver.diagnostics import closest_pair_fraction
-from solver.neighbours import build_cells
 
 #: Every criterion a case is classified by, in the order of the stability map.
 CRITERIA = ("non_finite", "runaway", "dt_collapse", "eos_singularity", "energy", "clumping")
@@ -64,8 +61,7 @@ class StabilityMonitor:
         if error > self.energy_tolerance:
             sim.stop("energy", f"energy error {error:.3g} > tolerance {self.energy_tolerance:g}")
         if self.min_distance > 0.0 and len(s.m) > 1:
-            cells = build_cells(s.x, s.h)  # h may have moved since the last pair pass
-            closest_pair_fraction(s.x, s.m, s.rho, s.h, *cells, self._fraction)
+            sim.nearest_neighbour_spacings(self._fraction)
             self.closest = min(self.closest, float(self._fraction.min()))
             clumped = np.count_nonzero(self._fraction < self.min_distance) / len(s.m)
             self.max_clumped = max(self.max_clumped, clumped)

@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../../schemas/run_spec.schema.json
-# Compression driven toward the Hugoniot singularity s eta = 1 (MODEL.md section 3): an Al
+# Compression driven toward the Hugoniot singularity s eta = 1 (docs/model.md section 3): an Al
 # slab struck from both sides at 12 km/s. Each shock alone compresses to eta = u/Us = 0.44
 # (s eta = 0.62); where the two meet at the centre the doubly shocked state lies beyond
 # the singularity of this EOS, so the solver must hold eta below it and count it, and the
