@@ -8,22 +8,9 @@ antisymmetric (momentum) or symmetric (the rest) in i and j, so the sums conserv
 momentum and energy to round-off.
 
 Every pair term is multiplied by the pair weight ``w_ij`` of ``coupling.py`` (through
-``m_j w_ij``); a scene without groups or failure never evaluates it, and ``w = 1`` is an
-exact multiplication, so factor 0 reproduces a welded run bit for bit.
-
-Vectors and tensors are held in scalars (x and y parts), so the loop allocates nothing;
-in 1D the y parts are zero. Coordinates are ``x[:, :dim]`` with dim 1 or 2.
-
-Physics a scene does not use is compiled out, not skipped: ``sig`` (strength), ``R``
-(artificial stress), ``group`` (two or more groups), ``damage`` (damage disconnects) and
-``grad`` (the velocity gradient, when nothing needs it) are either arrays with a row per
-particle or ``None``, and numba prunes the branches that test ``is None`` when it
-compiles each combination, so a fluid without groups runs a loop with none of the rest
-in it (no loads, no accumulators, no loop-invariant tests).
-
-``coupling`` is a ``coupling.PairCoupling``: the tension weight table, whether group
-disconnects apply, and the tension criterion code. ``group`` holds each particle's
-group index (-1 for none).
+``m_j w_ij``). Vectors and tensors are held in scalars, so the loop allocates nothing.
+Physics a scene does not use arrives as ``None`` and is compiled out (docs/choices.md,
+"Neighbour search and memory locality").
 """
 
 import numpy as np

@@ -1,16 +1,10 @@
 """Cell-list neighbour search, linear in the number of particles.
 
-Particles are binned into square cells of side ``h_max`` (half the largest support) by a
-counting sort (O(N + cells)). A pair loop visits, for particle i, the cells that a disc
-of radius ``R_i = h_i + hnear_c`` about it reaches, row by row along the disc's chord
-(``row_span``, ``col_span``; the cells of a row are contiguous in cell order, so a row
-is one range of particles), where ``hnear_c`` is the largest h in the 5 x 5 block of
-cells around i's cell c: a neighbour j (``|x_ij| < h_i + h_j <= 2 h_max``) is at most two
-cells away, so ``h_j <= hnear_c`` and every pair support fits in the disc. Where h
-varies (free surfaces, steered h) this disc is much smaller than one of radius
-``h_i + h_max``: on the seed scene, a third fewer candidates. 1D uses a single row of
-cells. The grid is capped at a few cells per particle so that a particle flung far away
-cannot blow up memory; cells then grow instead (the two-cell bound still holds).
+Particles are binned into square cells of side ``h_max`` by a counting sort; particle i
+visits the cells that the disc of radius ``h_i + hnear_c`` reaches, row by row
+(``row_span``, ``col_span``), ``hnear_c`` being the largest h within two cells
+(docs/choices.md, "Neighbour search and memory locality"). The grid is capped at a few
+cells per particle so that a particle flung far away cannot blow up memory.
 """
 
 import numpy as np

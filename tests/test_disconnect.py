@@ -125,6 +125,7 @@ def _with(spec, control=None, coupling=None):
     return spec.model_copy(update=update)
 
 
+@pytest.mark.slow
 def test_factor_zero_is_bit_identical_to_welded_on_the_seed_scene():
     welded = _with(_seed("seed_scene.yaml"), control={"max_steps": 300})
     zero = _with(welded, coupling={"disconnect_objects": True,
@@ -136,7 +137,7 @@ def test_factor_zero_is_bit_identical_to_welded_on_the_seed_scene():
                 np.testing.assert_array_equal(var.values, b[group].ds[name].values, err_msg=name)
 
 
-@pytest.mark.parametrize("f", [-1.0, 0.0, 0.5, 1.0, 2.0, 5.0])
+@pytest.mark.parametrize("f", [*(pytest.param(f, marks=pytest.mark.slow) for f in (-1.0, 0.0, 1.0, 2.0, 5.0)), 0.5])
 def test_seed_scene_conserves_for_every_factor(f):
     spec = _with(_seed("seed_partial.yaml"), control={"max_time": 2.0e-5},
                  coupling={"mode": "partial", "factor": f})
@@ -176,6 +177,7 @@ def test_pmin_failure_marks_damage_and_removes_tension_and_deviator():
     assert not s.damage.any() and np.all(s.p < 0)
 
 
+@pytest.mark.slow
 def test_damage_disconnects_cut_tension_pairs_with_a_failed_particle():
     """Failed flyer (P clipped to 0) against an intact target in tension: the pairs across
     are in tension (normal stress > 0), so with damage disconnects they carry nothing."""
@@ -190,6 +192,7 @@ def test_damage_disconnects_cut_tension_pairs_with_a_failed_particle():
     assert on.stats[flyer, 1, 2].sum() == on.stats[flyer, 1, 0].sum() > 0  # all cut
 
 
+@pytest.mark.slow
 def test_seed_three_calculations_to_200_us():
     """The report's three runs to its 200 us, at 800 particles to keep the suite short (the
     deck's 3000-particle figures are in the README): welded holds, disconnected lifts off,

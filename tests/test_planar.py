@@ -82,6 +82,7 @@ def test_hydro_impact_matches_impedance_match(results, name):
     assert measure.front_speed(times, fronts) == pytest.approx(ex.shock_speed_target, rel=0.02)
 
 
+@pytest.mark.slow
 def test_elastic_precursor_and_hel_1d(results):
     spec, tree = results("planar_al_al_strength.yaml")
     c_l, hel, y = _elastic(spec)

@@ -66,6 +66,7 @@ def test_seed_scene_geometry(seed):
     assert 6.0e-6 < gap / 1.0e5 < 7.5e-6
 
 
+@pytest.mark.slow
 def test_seed_scene_conserves_momentum_and_energy(seed):
     """The deck's scene at its 3000 particles over 20 us (the first cone contact and after)."""
     spec = seed.model_copy(update={

@@ -84,7 +84,8 @@ def test_error_measures_vanish_on_the_exact_profile():
 
 
 @pytest.mark.parametrize("name", ["planar_al_al.yaml", "planar_al_fe.yaml",
-                                  "planar_al_al_strength.yaml", "planar_elastic.yaml"])
+                                  pytest.param("planar_al_al_strength.yaml", marks=pytest.mark.slow),
+                                  "planar_elastic.yaml"])
 def test_shipped_planar_runs_meet_their_exact_reference(name):
     a = sphstudy.run(sphstudy.load_spec(STUDIES / name)).attrs
     assert a["classification"] == "stable"
