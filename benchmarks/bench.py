@@ -73,7 +73,7 @@ def worker(n: int, threads: int, steps: int, repeats: int, fluid: bool) -> dict:
     """Runs in its own process: the measurements of one scene at one thread count."""
     import numba
 
-    from solver.simulation import Simulation
+    from solver import Simulation
     from sphstudy.runner.recorders import Recorders
     from sphstudy.runner.scene import build_scene
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 import sphstudy
-from solver.simulation import Simulation
+from solver import Simulation
 from sphstudy.runner.scene import build_scene
 
 SEED = Path(__file__).resolve().parents[1] / "studies" / "seed_scene.yaml"

@@ -7,12 +7,13 @@ table (one row per region, ``material_row``), :class:`Numerics`, and a
 compute outputs from a state.
 """
 
-from . import derived, diagnostics
+from . import derived, diagnostics, materials
 from .coupling import CROSS, CUT, NSTATS, PAIR_COUNTS, TENSION_CODES, PairCoupling
+from .eos import ETA_LIMIT, linear_us_up
 from .kernels import KERNEL_CODES
 from .materials import material_row
 from .simulation import Numerics, Simulation, State
 
-__all__ = ["CROSS", "CUT", "KERNEL_CODES", "NSTATS", "PAIR_COUNTS", "TENSION_CODES",
-           "Numerics", "PairCoupling", "Simulation", "State", "derived", "diagnostics",
-           "material_row"]
+__all__ = ["CROSS", "CUT", "ETA_LIMIT", "KERNEL_CODES", "NSTATS", "PAIR_COUNTS",
+           "TENSION_CODES", "Numerics", "PairCoupling", "Simulation", "State", "derived",
+           "diagnostics", "linear_us_up", "material_row", "materials"]

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver.eos import ETA_LIMIT, linear_us_up
+from solver import ETA_LIMIT, linear_us_up
 from solver.materials import C0, RHO0, S, SHEAR, YIELD
 
 
