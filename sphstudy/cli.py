@@ -181,7 +181,7 @@ def study(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ):
     """Run every case of a study (skipping finished ones) and collect DIR/study.nc."""
-    from .study import load_study, run_study, running_cases
+    from .study import CaseStore, load_study, run_study
 
     try:
         s = load_study(study_file)
@@ -199,7 +199,7 @@ def study(
 
     def watch_running(stop):
         while not stop.wait(1.0):
-            now = running_cases(output)
+            now = CaseStore(output).running()
             progress.update(task, running="running: " + ", ".join(
                 f"{key[:8]} {100 * frac:.0f}%" for key, frac in now.items()) if now else "")
 

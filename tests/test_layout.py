@@ -14,6 +14,9 @@ from sphstudy.variables import PARTICLE, SELECTABLE
 
 REPO = Path(__file__).resolve().parents[1]
 PACKAGES = ("sphstudy", "solver")
+#: What a citation of a file outside the repository looks like (spelt in two parts so
+#: that this file does not match itself).
+OUTSIDE = ("MODEL" + ".md", "../" + "shared", "shared" + "/reference")
 
 
 def _modules():
@@ -98,5 +101,5 @@ def test_nothing_cites_files_outside_the_repository():
         if path.suffix not in (".py", ".json", ".yaml", ".toml", ".md", ".cfg", ""):
             continue
         text = path.read_text(errors="replace")
-        assert "MODEL.md" not in text, name
-        assert "../shared" not in text and "shared/reference" not in text, name
+        for needle in OUTSIDE:
+            assert needle not in text, (name, needle)

@@ -18,8 +18,8 @@ import yaml
 
 from sphstudy.study.collect import collect_study, open_study, study_path
 from sphstudy.spec.errors import SpecError
-from sphstudy.study import load_study, parse_study, run_study
-from sphstudy.study.executors import case_path, failed_path
+from sphstudy.study import CaseStore, load_study, parse_study, run_study
+from sphstudy.study import executors
 from tiny_specs import tiny_spec, write_spec
 
 REPO = Path(__file__).resolve().parents[1]
@@ -212,7 +212,7 @@ def test_second_run_skips_finished_cases_and_redoes_a_corrupt_one(main_study, tm
     before = open_study(copy)
     again = run_study(study, copy, workers=2)
     assert (again.ran, again.skipped) == (0, 3)
-    victim = case_path(copy, study.cases[0].key)
+    victim = CaseStore(copy).result_path(study.cases[0].key)
     victim.write_bytes(b"not a netCDF file")
     redo = run_study(study, copy, workers=2)
     assert (redo.ran, redo.skipped, redo.failed) == (1, 2, 0)
@@ -237,8 +237,9 @@ def test_unstable_and_failing_cases_do_not_stop_the_others(tmp_path):
     assert "overlap" in str(ds["reason"].values[0, 1])
     assert np.isnan(ds["steps"].values[:, 1]).all() and ds["steps"].values[1, 0] > 0
     failed_key = study.cases[1].key
-    assert json.loads(failed_path(out, failed_key).read_text())["status"] == "failed"
-    assert case_path(out, study.cases[0].key).is_file()  # the unstable result is kept
+    store = CaseStore(out)
+    assert json.loads(store.failure_path(failed_key).read_text())["status"] == "failed"
+    assert store.result_path(study.cases[0].key).is_file()  # the unstable result is kept
     again = run_study(study, out, workers=2)
     assert (again.ran, again.skipped) == (2, 2)  # failures are retried, results kept
 
@@ -305,20 +306,79 @@ def test_report_writes_table_and_figures(main_study, tmp_path, cli):
 def test_running_cases_report_their_progress_and_clean_up(tmp_path):
     from types import SimpleNamespace
 
-    from sphstudy.study.executors import _ProgressFile, progress_path, running_cases
-
-    cases = tmp_path / "cases"
-    cases.mkdir()
-    report = _ProgressFile(progress_path(cases / "0123456789abcdef.nc"))
-    report(SimpleNamespace(t=2.5e-6, step=40), 1.0e-5)
-    assert running_cases(tmp_path) == {"0123456789abcdef": 0.25}
-    report(SimpleNamespace(t=5.0e-6, step=80), 1.0e-5)  # within half a second: not rewritten
-    assert running_cases(tmp_path) == {"0123456789abcdef": 0.25}
-    (cases / "feedfacefeedface.progress.json").write_text("{not json")
-    assert set(running_cases(tmp_path)) == {"0123456789abcdef"}  # a torn file is skipped
+    store = CaseStore(tmp_path)
+    store.create()
+    with store.progress_writer("0123456789abcdef") as report:
+        report(SimpleNamespace(t=2.5e-6, step=40), 1.0e-5)
+        assert store.running() == {"0123456789abcdef": 0.25}
+        report(SimpleNamespace(t=5.0e-6, step=80), 1.0e-5)  # within half a second: not rewritten
+        assert store.running() == {"0123456789abcdef": 0.25}
+        store.progress_path("feedfacefeedface").write_text("{not json")
+        assert set(store.running()) == {"0123456789abcdef"}  # a torn file is skipped
+    assert set(store.running()) == set()  # the ended case's file is gone, the torn one skipped
 
 
 def test_a_finished_study_leaves_no_progress_files(main_study):
     _, out, outcome = main_study
     assert outcome.ran > 0 and (out / "cases").is_dir()
     assert not list(out.rglob("*.progress.json"))
+
+
+def test_a_dying_worker_and_progress_leave_whole_records(tmp_path, monkeypatch):
+    """A worker process that dies is recorded as failed, and every store write is atomic:
+    when the rename fails the previous file is left whole, with no temporary beside it."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from types import SimpleNamespace
+
+    store = CaseStore(tmp_path)
+    store.create()
+    key = "0123456789abcdef"
+    results = {}
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        executors.run_cases(lambda key, fn, *args: pool.submit(os._exit, 3), as_completed,
+                            store, {key: "{}"}, results.__setitem__)
+    assert results[key]["status"] == "failed" and "BrokenProcessPool" in results[key]["reason"]
+    record = json.loads(store.failure_path(key).read_text())
+    assert record == {"status": "failed", "reason": results[key]["reason"]}
+    assert store.outcome(key) == results[key]
+    with store.progress_writer(key) as report:
+        report(SimpleNamespace(t=1.0, step=1), 4.0)
+        before = store.progress_path(key).read_text()
+
+        def refuse(src, dst):
+            raise OSError("disk full")
+
+        monkeypatch.setattr(os, "replace", refuse)
+        report.last = 0.0
+        with pytest.raises(OSError, match="disk full"):
+            report(SimpleNamespace(t=2.0, step=2), 4.0)
+        with pytest.raises(OSError, match="disk full"):
+            store.record_failure(key, "another reason")
+        assert store.progress_path(key).read_text() == before
+        assert store.running() == {key: 0.25}
+    assert json.loads(store.failure_path(key).read_text()) == record
+    assert sorted(p.name for p in store.cases.iterdir()) == [f"{key}.failed.json"]
+
+
+def test_pool_and_dask_run_one_loop(tmp_path, monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    loops = []
+
+    def spy(submit, completed, *args):
+        loops.append(completed.__module__.split(".")[0])
+        return loop(submit, completed, *args)
+
+    loop = executors.run_cases
+    monkeypatch.setattr(executors, "run_cases", spy)
+    # the blocks overlap: each case fails fast, at build, in its worker
+    axes = [{"field": "regions.target.shape.lower", "values": [[-0.2, 0.0], [-0.3, 0.0]]}]
+    study = load_study(write_study(tmp_path, axes))
+    pool = run_study(study, tmp_path / "pool", workers=2)
+    with distributed.LocalCluster(n_workers=1, processes=True, threads_per_worker=1,
+                                  dashboard_address=None) as cluster:
+        dask = run_study(study, tmp_path / "dask", scheduler=cluster.scheduler_address)
+    assert loops == ["concurrent", "distributed"]
+    assert pool.results == dask.results and pool.failed == dask.failed == 2
+    assert all("overlap" in r["reason"] for r in pool.results.values())
+    xr.testing.assert_equal(open_study(tmp_path / "pool"), open_study(tmp_path / "dask"))

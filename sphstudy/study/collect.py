@@ -33,8 +33,8 @@ import xarray as xr
 from .. import __version__
 from ..io.atomic import write_with
 from ..variables import CASE as CASE_MEASURES
-from .executors import case_outcome, case_path
 from .expand import Study
+from .store import CaseStore
 
 __all__ = ["FINAL_VARIABLES", "RESAMPLE_POINTS", "RESAMPLING", "SCALARS", "collect_study", "open_study",
            "study_path", "write_study_dataset"]
@@ -140,11 +140,12 @@ def collect_study(study: Study, directory: str | Path, command: list[str] | None
     max_time = max(case.spec.control.max_time for case in study.cases)
     grid = np.linspace(0.0, max_time, RESAMPLE_POINTS)
     keys = list(study.unique())
-    outcomes = {key: case_outcome(directory, key) for key in keys}
+    store = CaseStore(directory)
+    outcomes = {key: store.outcome(key) for key in keys}
     loaded = {}
     for key in keys:
         if outcomes[key]["status"] in ("completed", "unstable"):
-            loaded[key] = _load_case(case_path(directory, key), grid)
+            loaded[key] = _load_case(store.result_path(key), grid)
 
     coords: dict[str, Any] = {}
     for d in study.dims:
