@@ -1,23 +1,8 @@
 """One ``xarray.Dataset`` per study, gathered from its case files (``DIR/study.nc``).
 
-Dimensions: one per study dimension (a swept axis, or a zip group named after the
-group), with the swept values as coordinates (strings for modes, JSON text for list
-values such as velocities), then ``time`` and whatever a history or probe variable has
-beyond it (region, axis, group, group_pair, count, component).
-
-Resampling: history and probe series are interpolated linearly onto one time grid of
-:data:`RESAMPLE_POINTS` points from 0 to the largest ``control.max_time`` of the cases;
-values after a case's own end time (its last sample) are NaN. Probe series are named
-``probe_<name>_<variable>``.
-
-Per-case scalars: ``status`` (completed, unstable, failed or missing), ``reason``,
-``case_key``, ``wall_time``, ``steps``, ``particle_steps_per_second``, ``end_time``, the
-stability classification and measures and any verification errors
-(``variables.CASE``: ``classification``, ``error_l1``, ...), and
-``final_<v>`` for ``v`` in interface_gap, com_separation and interface_coupled_fraction
-(per group_pair, at the case's last sample). Cases with the same key share their values.
-Numbers of a case without a result (failed) are NaN. The history's own ``wall_time``
-series is ``history_wall_time``.
+One dimension per study dimension, history and probe series resampled onto one time grid
+(NaN after a case's end), per-case status, measures and final interface values; cases of
+one run share its values. The layout is documented in docs/choices.md ("Studies").
 """
 
 from __future__ import annotations
