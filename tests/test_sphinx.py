@@ -10,7 +10,7 @@ from sphstudy.spec.errors import SpecError
 from sphstudy.spec.loading import load_spec, load_yaml, parse_spec
 from sphstudy.io.sphinx import NO_COUNTERPART, import_deck, import_file, render_spec_yaml
 
-REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "reference" / "disconnect_factor.sphinx"
+REFERENCE = Path(__file__).resolve().parent / "data" / "disconnect_factor.sphinx"
 SEED_SCENE = Path(__file__).resolve().parents[1] / "studies" / "seed_scene.yaml"
 
 #: The no-counterpart keywords of the reference deck, in deck order (read off the deck;
@@ -41,6 +41,10 @@ end_eos;
 """
 
 
+#: A second region, on one line, for decks that need two groups.
+DISK = "create_region disk { density 2.7; type sphere radius 0.1; eos_material al; } end_region;"
+
+
 def _base(*extra: str, replace: dict[int, str] | None = None) -> str:
     lines = BASE.splitlines()
     for number, text in (replace or {}).items():
@@ -50,8 +54,6 @@ def _base(*extra: str, replace: dict[int, str] | None = None) -> str:
 
 @pytest.fixture(scope="module")
 def reference() -> tuple[dict, list[str]]:
-    if not REFERENCE.exists():
-        pytest.skip(f"the shared reference deck is not there ({REFERENCE})")
     return import_deck(REFERENCE.read_text(encoding="utf-8"), str(REFERENCE))
 
 
@@ -128,10 +130,11 @@ def test_import_file(tmp_path):
     assert spec.regions["plate"].shape.upper == [1.0, 0.2] and warnings == []
     bad = tmp_path / "bad.sphinx"
     bad.write_text(_base(replace={3: "nparticles 0;"}), encoding="utf-8")
-    with pytest.raises(SpecError) as info:  # valid deck syntax, invalid spec
+    with pytest.raises(SpecError) as info:  # valid deck syntax, invalid spec: at the deck
         import_file(bad)
     assert info.value.source == str(bad)
-    assert info.value.problems[0][0] == "particles.nparticles"
+    assert info.value.problems == [
+        ("line 3, column 12", "particles.nparticles: Input should be greater than 0")]
     with pytest.raises(SpecError, match="file not found") as info:
         import_file(tmp_path / "missing.sphinx")
     assert info.value.source == str(tmp_path / "missing.sphinx")
@@ -239,27 +242,57 @@ MALFORMED = {
         replace={8: "strength_material al_s; strength_model johnson_cook;"}), 1, 8, 40,
         "strength_model 'johnson_cook' disagrees with strength_parameters al_s"),
     "unknown eos material": (_base(replace={7: "    eos_material cu;"}), 1, 7, 18,
-                             "eos_material 'cu' has no eos_parameters"),
+                             "regions.plate.eos: unknown eos 'cu' (known: 'al')"),
     "unknown region type": (_base(replace={6: "    type torus radius 1.;"}), 1, 6, 10,
-                            "unknown region type 'torus'"),
-    "cylindrical TRUE": (_base("cylindrical TRUE;"), 1, 15, 13, "cylindrical TRUE cannot be honoured"),
+                            "Input tag 'torus' found using 'type' does not match"),
+    "unknown shape field": (_base(replace={6: "    type sphere radius 1. length 2.;"}), 1, 6,
+                            34, "regions.plate.shape.length: Extra inputs are not permitted"),
+    "cylindrical TRUE": (_base("cylindrical TRUE;"), 1, 15, 13,
+                         "cylindrical: axisymmetric (cylindrical) runs are not supported"),
     "use_grid_gen FALSE": (_base("use_grid_gen FALSE;"), 1, 15, 14, "cannot be honoured"),
     "disconnect_factor non-number": (_base("disconnect_objects TRUE;", "group a plate;",
                                            "disconnect_factor half a b;"), 1, 17, 19,
                                      "disconnect_factor: expected a number, got 'half'"),
-    "disconnect_factor unknown group": (_base("disconnect_objects TRUE;", "group a plate;",
-                                              "disconnect_factor 0.5 a b;"), 1, 17, 25,
-                                        "unknown group 'b'"),
+    "disconnect_factor unknown group": (_base(
+        "disconnect_objects TRUE; " + DISK, "group a plate; group c disk;",
+        "disconnect_factor 0.5 a b;"), 1, 17, 25, "unknown group 'b' (known: 'a', 'c')"),
     "disconnect_factor without disconnect_objects": (
         _base("group a plate;", "disconnect_factor 0.5 a a2;"), 2, 16, 1,
-        "needs disconnect_objects TRUE"),
+        "coupling.factors: factors given but disconnect_objects is false"),
+    "disconnect_factor one group twice": (_base(
+        "disconnect_objects TRUE; " + DISK, "group a plate; group c disk;",
+        "disconnect_factor 0.5 a a;"), 1, 17, 23, "the two groups must differ"),
+    "disconnect_factor pair twice": (_base(
+        "disconnect_objects TRUE; " + DISK, "group a plate; group c disk;",
+        "disconnect_factor 0.5 a c; disconnect_factor 0.2 c a;"), 1, 17, 50,
+        "groups ['a', 'c'] already have a factor"),
+    "disconnects with one group": (_base("disconnect_objects TRUE;", "group a plate;"), 1, 15,
+                                   20, "group disconnects need at least two groups"),
+    "region in two groups": (_base("group a plate;", "group b plate;"), 1, 16, 7,
+                             "region 'plate' is already in group 'a'"),
+    "group lists a region twice": (_base("group a plate;", "group a plate;"), 1, 16, 9,
+                                   "groups.a.1: region 'plate' is listed twice"),
     "keyword given twice": (_base("max_time 2.e-5;"), 1, 15, 1,
                             "max_time given twice (first at line 2)"),
     "unknown variable": (_base("dump_variables pressure vel;"), 1, 15, 25,
-                         "unknown variable 'vel'"),
+                         "output.snapshots.variables.1: Input should be 'csq'"),
+    "variable needing strength": (_base("lagrangian_probe 0. 0. 0.;",
+                                        "probe_dump_variables yield;"), 1, 16, 22,
+                                  "'yield' needs a region with strength"),
+    "probe without variables": (_base("eulerian_probe 0. 0. 0.;"), 1, 15, 1,
+                                "output.probes.0.variables: Value should have at least 1 item"),
     "box corners vs dimension": (_base(replace={6: "    type box 0. 0. 0. 1. 1. 1.;"}), 1, 6, 5,
-                                 "2 x dimension = 4 numbers in 2D, got 6"),
-    "region without density": (_base(replace={5: ""}), 1, 4, 15, "has no density"),
+                                 "a box needs 2 components per corner in 2D, got 3"),
+    "box upper below lower": (_base(replace={6: "    type box lower 0. 0. upper 1. -0.2;"}), 1, 6,
+                              35, "regions.plate.shape.upper.1: upper y (-0.2) must be greater"),
+    "region without density": (_base(replace={5: ""}), 1, 4, 15,
+                               "regions.plate.density: Field required"),
+    "invalid region name": (_base(replace={4: "create_region 1plate {"}), 1, 4, 15,
+                            "regions.1plate: '1plate' is not a valid name"),
+    "eos without its parameters": (_base(replace={12: "c0 5.24e5; gamma0 2.1; solid_density 2.7;"}),
+                                   1, 11, 29, "materials.eos.al.s: Field required"),
+    "velocity beyond the dimension": (_base(replace={7: "eos_material al; velocity 0. 0. 1.;"}),
+                                      1, 7, 33, "regions.plate.velocity.2: z component must be 0"),
 }  # fmt: skip
 
 
@@ -278,13 +311,32 @@ def test_malformed_deck(case):
 
 
 def test_semantic_problems_are_all_reported_in_deck_order():
-    deck = _base("translate_region plat 0. 1. 0.;", "frobnicate;", "cylindrical TRUE;",
+    deck = _base("translate_region plat 0. 1. 0.;", "frobnicate;", "cylindrical maybe;",
                  replace={5: "    density abc;"})
     with pytest.raises(SpecError) as info:
         import_deck(deck)
     assert [path for path, _ in info.value.problems] == [
         "line 5, column 13", "line 15, column 18", "line 16, column 1", "line 17, column 13"]
 
+
+
+def test_spec_problems_come_after_the_deck_problems_at_their_statements():
+    # A deck with problems of its own is not validated as a spec (its mapping is partial).
+    with pytest.raises(SpecError) as info:
+        import_deck(_base("cylindrical TRUE;", "frobnicate;"))
+    assert [path for path, _ in info.value.problems] == ["line 16, column 1"]
+    # A clean deck: every spec problem at the statement its field came from, in deck order;
+    # a field the deck never sets keeps its field path (first).
+    with pytest.raises(SpecError) as info:
+        import_deck(_base("cylindrical TRUE;", replace={1: "", 3: "nparticles 0;"}), "d.sphinx")
+    assert info.value.problems == [
+        ("dimension", "Field required"),
+        ("line 3, column 12", "particles.nparticles: Input should be greater than 0"),
+        ("line 15, column 13",
+         "cylindrical: axisymmetric (cylindrical) runs are not supported yet"),
+    ]
+    assert info.value.lines()[1] == ("d.sphinx: line 3, column 12: particles.nparticles: "
+                                     "Input should be greater than 0")
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 

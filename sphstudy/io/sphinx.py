@@ -1,9 +1,9 @@
 """Import SPHINX input decks (the seed report's format) into run specs.
 
-`import_deck(text)` reads a deck and returns the run-spec dict it means, plus
-one warning per statement that has no counterpart in a run spec;
-`import_file(path)` also validates it (`parse_spec`); `render_spec_yaml` writes
-what `sphstudy import-sphinx DECK -o SPEC.yaml` gives a user.
+`import_deck(text)` reads a deck, validates what it means (`parse_spec`) and returns the
+run-spec dict plus one warning per statement that has no counterpart in a run spec;
+`import_file(path)` does the same for a file and returns the `RunSpec`;
+`render_spec_yaml` writes what `sphstudy import-sphinx DECK -o SPEC.yaml` gives a user.
 
 Syntax read here: `/* block */` and `// line` comments; the whole deck may be
 wrapped in `{ ... }`; statements are `keyword args... ;`; three kinds of block,
@@ -16,40 +16,44 @@ each closed by `}` and its own end statement::
 Booleans are `TRUE`/`FALSE` (any case); numbers are C/Fortran style (`200.0e-06`,
 `5.24e5`, `0.`, `-3.`).
 
-Every error is a `SpecError` whose path is `line L, column C` (1-based) and whose
-reason says what is wrong. Syntax errors (an unterminated comment, a missing `;`,
-unbalanced braces, a block end that closes nothing or the wrong block, a value
-that is not a number or boolean where one is needed, a wrong argument count) stop
-at the first one. Semantic errors (an unknown keyword, region, group, material or
-model; a model that disagrees with the parameters it names; a keyword given twice;
-a value that cannot be honoured, such as `cylindrical TRUE`) are all collected and
-reported together, in deck order. No statement is silently dropped: what is not
-translated is an error, or a warning if it is in `NO_COUNTERPART`.
+Every error is a `SpecError` whose path is `line L, column C` (1-based). Errors come
+in three stages, each reported only if the one before found nothing:
+
+1. Syntax (an unterminated comment, a missing `;`, unbalanced braces, a block end
+   that closes nothing or the wrong block): the first one stops the import.
+2. The deck's own rules, all collected in deck order: an unknown keyword or one in
+   the wrong block, a wrong argument count, a word that is not the number or boolean
+   it must be, a keyword given twice, a region or parameter set defined twice, a
+   transform of a region not created yet, a region's `eos_model` / `strength_model`
+   that disagrees with its parameter set, `use_grid_gen FALSE`.
+3. The run spec's validation of the mapping the deck means: its field checks and its
+   whole-spec checks (material names, groups, coupling, dimension, output variables)
+   are not repeated here. Each problem is reported at the deck token its field came
+   from, its reason prefixed with the field path (`line 16, column 25:
+   coupling.factors.0.groups.1: unknown group 'a2' ...`); a field the deck never sets
+   (a missing `dimension`) keeps its field path. No statement is silently dropped:
+   what is not translated is an error, or a warning if it is in `NO_COUNTERPART`.
 
 Translation rules a reader of the deck may not guess:
 
 - `title` is `problem_title` and `run_title` joined by a space; `units` is always
   `cgs` (SPHINX decks are CGS).
-- `history_dump_deltat T` with T below `EVERY_STEP_FRACTION * max_time` means
+- `history_dump_deltat T` with T below `_EVERY_STEP_FRACTION * max_time` means
   "every step" (the reference deck writes `1e-12` for that) and becomes
-  `output.history.interval: 0`. This is a faithful translation, so it gives no
-  warning.
+  `output.history.interval: 0`, with no warning (it is a faithful translation).
 - `max_steps 0` means no limit: `control.max_steps` is left out.
-- `cylindrical FALSE` and `use_grid_gen TRUE` say what a run spec always means and
-  are dropped silently; `TRUE` / `FALSE` respectively cannot be honoured (errors).
+- `use_grid_gen TRUE` says what a run spec always means and is dropped silently.
 - `strength FALSE` makes every region a fluid: their `strength_material` (and
   `strength_model`) are ignored with a warning each; the strength parameter sets
-  are still imported into `materials.strength`. A deck without `strength` keeps
-  the strength materials its regions name.
+  are still imported into `materials.strength`.
 - Probes are named `lagrangian_1`, `lagrangian_2`, ... and `eulerian_1`, ... in
-  deck order; `probe_dump_variables` (all of them together) applies to every
-  probe.
-- `type box` takes `lower x y [z] upper x y [z]`, or `2 * dimension` numbers
-  corner to corner.
+  deck order; `probe_dump_variables` (all of them together) applies to every probe.
+- `type SHAPE KEY VALUE ...` gives the shape's fields as they are named in the spec
+  (`type cylinder radius 0.1 length 0.75`); `type box` takes `lower x y [z] upper
+  x y [z]`, or its corners' numbers one after the other.
 - Vectors (`velocity`, `rotate_region`, `translate_region`, probe points) take
   exactly three numbers, as SPHINX writes them.
-- Single-valued keywords given twice are errors (as a key given twice in a YAML
-  spec is); `dump_variables`, `probe_dump_variables`, `group`, probes,
+- `dump_variables`, `probe_dump_variables` (each name once), `group`, probes,
   `disconnect_factor` and the region transforms accumulate in deck order.
 - A region's `eos_model` / `strength_model` only check the model of the named
   parameter set (which may come later in the deck); they add nothing to the spec.
@@ -70,22 +74,15 @@ from typing import Any
 
 import yaml
 
-from ..spec import VARIABLES, RunSpec, SpecError
+from ..spec import RunSpec, SpecError
 from ..spec.loading import SpecDumper, parse_spec, read_text
 
-__all__ = [
-    "EVERY_STEP_FRACTION",
-    "NO_COUNTERPART",
-    "import_deck",
-    "import_file",
-    "no_counterpart_reason",
-    "render_spec_yaml",
-]
+__all__ = ["NO_COUNTERPART", "import_deck", "import_file", "render_spec_yaml"]
 
 #: `history_dump_deltat` below this fraction of `max_time` means "every step" (0).
 #: The reference deck asks for 1e-12 s in a 2e-4 s run (5e-9 of it); 1e-6 of the
 #: run means a million records, more than the run has steps at any resolution here.
-EVERY_STEP_FRACTION = 1e-6
+_EVERY_STEP_FRACTION = 1e-6
 
 _GRAPHICS = "graphics are not part of a run spec"
 _FORMAT = "output formats are fixed by sphstudy (netCDF and YAML)"
@@ -113,23 +110,15 @@ NO_COUNTERPART: dict[str, str] = {
     "nparticle_mult": _UNDEFINED,
 }
 
-#: Parameter keywords of each material model: name -> required (else optional).
-_EOS_MODELS: dict[str, dict[str, bool]] = {
-    "linear_us_up": {"c0": True, "s": True, "gamma0": True, "gamma1": False,
-                     "solid_density": True, "pmin": False},
-}
-_STRENGTH_MODELS: dict[str, dict[str, bool]] = {
-    "elastic_perfectly_plastic": {"shear_modulus": True, "yield": True},
-}
-
 _REGION_KEYWORDS = ("density", "velocity", "type", "eos_material", "eos_model",
                     "strength_material", "strength_model")
-_SHAPES = ("cylinder", "cone", "sphere", "box")
+#: A region's fields in the spec's order.
+_REGION_FIELDS = ("shape", "density", "velocity", "eos", "strength", "transforms")
 _NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_-]*")
 
 
-def no_counterpart_reason(keyword: str) -> str | None:
+def _no_counterpart_reason(keyword: str) -> str | None:
     """Why `keyword` has no counterpart in a run spec, or None if it is not in the table."""
     if keyword in NO_COUNTERPART:
         return NO_COUNTERPART[keyword]
@@ -342,7 +331,7 @@ class _Parser:
         return self.fail(last.after(), f"missing ';' at the end of the {name} statement")
 
 
-# --- semantics ---------------------------------------------------------------
+# --- the deck's own rules ----------------------------------------------------
 
 
 class _Problem(Exception):
@@ -355,30 +344,40 @@ class _Problem(Exception):
 @dataclass
 class _Region:
     name: _Token
-    shape: dict[str, Any] | None = None
-    box_corners: tuple[_Token, list[float]] | None = None  # corner-to-corner form
-    density: float | None = None
-    velocity: list[float] | None = None
-    eos: _Token | None = None
-    eos_model: _Token | None = None
-    strength: _Token | None = None
-    strength_model: _Token | None = None
-    transforms: list[dict[str, list[float]]] = field(default_factory=list)
+    fields: dict[str, Any] = field(default_factory=dict)  # the spec's region fields
+    words: dict[str, _Token] = field(default_factory=dict)  # eos/strength material and model
     seen: dict[str, _Token] = field(default_factory=dict)
 
 
 @dataclass
 class _Material:
-    model: str
     name: _Token
-    params: dict[str, float]
+    fields: dict[str, Any]  # `model` and the parameters, in deck order
+
+    @property
+    def model(self) -> str:
+        return self.fields["model"]
 
 
-def _usage(keyword: str) -> str:
-    return _TOP_USAGE.get(keyword, keyword)
+def _count(stmt: _Statement | _Block, low: int, high: int | None = None) -> list[_Token]:
+    """The arguments, if there are `low` (to `high`; -1: no upper bound) of them."""
+    high = low if high is None else high
+    n = len(stmt.args)
+    if low <= n and (high < 0 or n <= high):
+        return stmt.args
+    name = stmt.keyword.text
+    if high < 0:
+        wanted = f"at least {low}"
+    elif low == high:
+        wanted = str(low)
+    else:
+        wanted = f"{low} to {high}"
+    noun = "argument" if wanted in ("1", "at least 1") else "arguments"
+    raise _Problem(stmt.keyword, f"wrong number of arguments: {name} takes {wanted} {noun} "
+                   f"({_USAGE.get(name, name)}), got {n}")
 
 
-_TOP_USAGE = {
+_USAGE = {
     "problem_title": "problem_title TEXT",
     "run_title": "run_title TEXT",
     "density_method": "density_method continuity|sum_mW",
@@ -410,7 +409,7 @@ _TOP_USAGE = {
     "eos_parameters": "eos_parameters MODEL NAME { ... } end_eos;",
     "density": "density RHO",
     "velocity": "velocity VX VY VZ",
-    "type": "type SHAPE ...",
+    "type": "type SHAPE KEY VALUE ..., or type box lower X Y [Z] upper X Y [Z]",
     "eos_material": "eos_material NAME",
     "eos_model": "eos_model MODEL",
     "strength_material": "strength_material NAME",
@@ -418,29 +417,11 @@ _TOP_USAGE = {
 }
 
 
-def _count(stmt: _Statement | _Block, low: int, high: int | None = None) -> list[_Token]:
-    """The arguments, if there are `low` (to `high`; None: no upper bound) of them."""
-    high = low if high is None else high
-    n = len(stmt.args)
-    if low <= n and (high < 0 or n <= high):
-        return stmt.args
-    name = stmt.keyword.text
-    if high < 0:
-        wanted = f"at least {low}"
-    elif low == high:
-        wanted = str(low)
-    else:
-        wanted = f"{low} to {high}"
-    noun = "argument" if wanted in ("1", "at least 1") else "arguments"
-    raise _Problem(stmt.keyword, f"wrong number of arguments: {name} takes {wanted} {noun} "
-                   f"({_usage(name)}), got {n}")
-
-
 def _number(token: _Token, what: str) -> float:
     if not _NUMBER.fullmatch(token.text):
         raise _Problem(token, f"{what}: expected a number, got {token.text!r}")
     value = float(token.text)
-    if not math.isfinite(value):
+    if not math.isfinite(value):  # overflow: the literal does not fit a double
         raise _Problem(token, f"{what}: {token.text} is out of range")
     return value
 
@@ -459,6 +440,45 @@ def _boolean(token: _Token, what: str) -> bool:
     return text == "TRUE"
 
 
+def _word(token: _Token, what: str) -> str:
+    return token.text
+
+
+#: Single-valued top-level keywords that are one spec field each: (field path, reader).
+_FIELDS: dict[str, tuple[str, Callable[[_Token, str], Any]]] = {
+    "dimension": ("dimension", _integer),
+    "cylindrical": ("cylindrical", _boolean),
+    "disconnect_objects": ("coupling.disconnect_objects", _boolean),
+    "disconnect_damage": ("coupling.disconnect_damage", _boolean),
+    "nparticles": ("particles.nparticles", _integer),
+    "h_inp": ("smoothing.h_inp", _number),
+    "h_vary": ("smoothing.h_vary", _boolean),
+    "average_nn": ("smoothing.average_nn", _integer),
+    "density_method": ("density_method", _word),
+    "max_time": ("control.max_time", _number),
+    "max_steps": ("control.max_steps", _integer),
+    "history_dump_deltat": ("output.history.interval", _number),
+    "plot_dump_deltat": ("output.snapshots.interval", _number),
+    "restart_dump_deltat": ("output.restart.interval", _number),
+}
+
+#: Every path `_Importer.spec` fills, in the spec's field order.
+_ORDER = ("title", "units", "dimension", "cylindrical", "materials.eos",
+          "materials.strength", "regions", "groups", "coupling.disconnect_objects",
+          "coupling.factors", "coupling.disconnect_damage", "particles.nparticles",
+          "smoothing.h_inp", "smoothing.h_vary", "smoothing.average_nn", "density_method",
+          "control.max_time", "control.max_steps", "output.history.interval",
+          "output.probes", "output.snapshots.interval", "output.snapshots.variables",
+          "output.restart.interval")
+
+
+def _put(data: dict[str, Any], path: str, value: Any) -> None:
+    *parents, last = path.split(".")
+    for key in parents:
+        data = data.setdefault(key, {})
+    data[last] = value
+
+
 def _name(token: _Token, what: str) -> str:
     if not _IDENTIFIER.fullmatch(token.text):
         raise _Problem(token, f"{what}: {token.text!r} is not a valid name (letters, digits, "
@@ -466,55 +486,45 @@ def _name(token: _Token, what: str) -> str:
     return token.text
 
 
-def _variables(tokens: list[_Token], what: str, into: list[str]) -> None:
-    for token in tokens:
-        if token.text not in VARIABLES:
-            raise _Problem(token, f"{what}: unknown variable {token.text!r} "
-                           f"(known: {', '.join(VARIABLES)})")
-        if token.text not in into:
-            into.append(token.text)
-
-
-def _vector(tokens: list[_Token], what: str) -> list[float]:
-    return [_number(token, what) for token in tokens]
-
-
 def _known(names: Any) -> str:
     names = list(names)
     return ", ".join(repr(n) for n in names) if names else "none defined"
 
 
-class _Importer:
-    """Statements to a run-spec dict, collecting semantic problems and warnings."""
+def _in_deck_order(problems: list[tuple[_Token, str]]) -> list[tuple[str, str]]:
+    ordered = sorted(problems, key=lambda p: (p[0].line, p[0].column))
+    return [(token.at, reason) for token, reason in ordered]
 
-    def __init__(self, source: str):
-        self.source = source
+
+class _Importer:
+    """Statements to a run-spec dict, collecting the deck's problems and warnings.
+
+    `where` maps spec field paths (`regions.cone.density`) to the deck token each came
+    from, so that the spec's own problems can be reported in the deck.
+    """
+
+    def __init__(self) -> None:
         self.problems: list[tuple[_Token, str]] = []
         self.warnings: list[tuple[int, int, str]] = []
+        self.where: dict[str, _Token] = {}
         self.seen: dict[str, _Token] = {}
-        self.values: dict[str, Any] = {}  # single-valued top-level keywords
-        self.dump_variables: list[str] = []
-        self.probe_variables: list[str] = []
+        self.fields: dict[str, Any] = {}  # the `_FIELDS` keywords' values, by spec path
+        self.titles: dict[str, str] = {}
+        self.strength_off: _Token | None = None
+        self.dump_variables: dict[str, _Token] = {}
+        self.probe_variables: dict[str, _Token] = {}
         self.probe_variables_at: _Token | None = None
-        self.probes: list[tuple[_Token, str, list[float]]] = []
-        self.factors: list[tuple[_Token, float, _Token, _Token]] = []
-        self.groups: dict[str, list[tuple[_Token, _Token]]] = {}  # name -> (name, region)
+        self.probes: list[tuple[str, list[float]]] = []
+        self.factors: list[dict[str, Any]] = []
+        self.groups: dict[str, list[str]] = {}
         self.regions: dict[str, _Region] = {}
-        self.eos: dict[str, _Material] = {}
-        self.strength: dict[str, _Material] = {}
+        self.materials: dict[str, dict[str, _Material]] = {"eos": {}, "strength": {}}
         self.top: dict[str, Callable[[Any], None]] = {
+            **dict.fromkeys(_FIELDS, self.scalar),
             "problem_title": self.title, "run_title": self.title,
-            "density_method": self.density_method,
-            "disconnect_objects": self.flag, "disconnect_damage": self.flag,
+            "strength": self.strength_switch, "use_grid_gen": self.use_grid_gen,
             "disconnect_factor": self.disconnect_factor,
-            "restart_dump_deltat": self.number, "plot_dump_deltat": self.number,
-            "history_dump_deltat": self.number, "max_time": self.number,
-            "h_inp": self.number,
             "dump_variables": self.dump_vars, "probe_dump_variables": self.probe_vars,
-            "max_steps": self.integer, "dimension": self.integer,
-            "average_nn": self.integer, "nparticles": self.integer,
-            "cylindrical": self.cylindrical, "use_grid_gen": self.use_grid_gen,
-            "h_vary": self.flag, "strength": self.flag,
             "lagrangian_probe": self.probe, "eulerian_probe": self.probe,
             "rotate_region": self.transform, "translate_region": self.transform,
             "group": self.group,
@@ -522,15 +532,15 @@ class _Importer:
             "strength_parameters": self.parameters, "eos_parameters": self.parameters,
         }
 
-    # dispatch
+    # dispatch and bookkeeping
 
     def run(self, items: list[_Statement | _Block]) -> None:
         for item in items:
             self.guard(self.statement, item)
 
-    def guard(self, handler: Callable[[Any], None], item: Any) -> None:
+    def guard(self, handler: Callable[..., None], *args: Any) -> None:
         try:
-            handler(item)
+            handler(*args)
         except _Problem as problem:
             self.problems.append((problem.token, problem.reason))
 
@@ -540,7 +550,7 @@ class _Importer:
         if handler is not None:
             handler(stmt)
             return
-        reason = no_counterpart_reason(name)
+        reason = _no_counterpart_reason(name)
         if reason is not None:
             self.warn(stmt.keyword, f"{name}: no counterpart ({reason}); ignored")
             return
@@ -559,47 +569,46 @@ class _Importer:
             raise _Problem(stmt.keyword, f"{name} given twice (first at line {seen[name].line})")
         seen[name] = stmt.keyword
 
+    def mark(self, path: str, token: _Token) -> None:
+        """Record `token` as where spec field `path` (and each parent not yet marked) came from."""
+        while path and path not in self.where:
+            self.where[path] = token
+            path = path.rpartition(".")[0]
+
+    def vector(self, path: str, at: _Token, tokens: list[_Token], what: str) -> list[float]:
+        self.mark(path, at)
+        for k, token in enumerate(tokens):
+            self.mark(f"{path}.{k}", token)
+        return [_number(token, what) for token in tokens]
+
+    def collect(self, tokens: list[_Token], into: dict[str, _Token], path: str = "") -> None:
+        """Names into `into`, each once, in deck order (SPHINX accumulates them)."""
+        for token in tokens:
+            if token.text not in into:
+                if path:
+                    self.mark(f"{path}.{len(into)}", token)
+                into[token.text] = token
+
     # top-level keywords
+
+    def scalar(self, stmt: _Statement) -> None:
+        path, read = _FIELDS[stmt.keyword.text]
+        (value,) = _count(stmt, 1)
+        parsed = read(value, stmt.keyword.text)
+        self.once(stmt)
+        self.fields[path] = parsed
+        self.mark(path, value)
 
     def title(self, stmt: _Statement) -> None:
         args = _count(stmt, 1, -1)
         self.once(stmt)
-        self.values[stmt.keyword.text] = " ".join(token.text for token in args)
+        self.titles[stmt.keyword.text] = " ".join(token.text for token in args)
 
-    def density_method(self, stmt: _Statement) -> None:
+    def strength_switch(self, stmt: _Statement) -> None:
         (value,) = _count(stmt, 1)
-        if value.text not in ("continuity", "sum_mW"):
-            raise _Problem(value, f"density_method: expected continuity or sum_mW, "
-                           f"got {value.text!r}")
+        on = _boolean(value, "strength")
         self.once(stmt)
-        self.values["density_method"] = value.text
-
-    def flag(self, stmt: _Statement) -> None:
-        (value,) = _count(stmt, 1)
-        flag = _boolean(value, stmt.keyword.text)
-        self.once(stmt)
-        self.values[stmt.keyword.text] = (flag, stmt.keyword)
-
-    def number(self, stmt: _Statement) -> None:
-        (value,) = _count(stmt, 1)
-        number = _number(value, stmt.keyword.text)
-        self.once(stmt)
-        self.values[stmt.keyword.text] = number
-
-    def integer(self, stmt: _Statement) -> None:
-        (value,) = _count(stmt, 1)
-        number = _integer(value, stmt.keyword.text)
-        if stmt.keyword.text == "max_steps" and number < 0:
-            raise _Problem(value, "max_steps: must be 0 (no limit) or positive")
-        self.once(stmt)
-        self.values[stmt.keyword.text] = number
-
-    def cylindrical(self, stmt: _Statement) -> None:
-        (value,) = _count(stmt, 1)
-        if _boolean(value, "cylindrical"):
-            raise _Problem(value, "cylindrical TRUE cannot be honoured: 2D axisymmetric runs "
-                           "are not supported")
-        self.once(stmt)
+        self.strength_off = None if on else stmt.keyword
 
     def use_grid_gen(self, stmt: _Statement) -> None:
         (value,) = _count(stmt, 1)
@@ -609,366 +618,254 @@ class _Importer:
         self.once(stmt)
 
     def disconnect_factor(self, stmt: _Statement) -> None:
-        factor, first, second = _count(stmt, 3)
+        factor, *groups = _count(stmt, 3)
+        path = f"coupling.factors.{len(self.factors)}"
         value = _number(factor, "disconnect_factor")
-        _name(first, "disconnect_factor")
-        _name(second, "disconnect_factor")
-        if first.text == second.text:
-            raise _Problem(second, f"disconnect_factor: the two groups must differ "
-                           f"(got {first.text!r} twice)")
-        pair = {first.text, second.text}
-        for earlier, _, a, b in self.factors:
-            if {a.text, b.text} == pair:
-                raise _Problem(stmt.keyword, f"disconnect_factor: groups {sorted(pair)} "
-                               f"already have a factor (line {earlier.line})")
-        self.factors.append((stmt.keyword, value, first, second))
+        self.mark(path, stmt.keyword)
+        self.mark(f"{path}.factor", factor)
+        for k, group in enumerate(groups):
+            self.mark(f"{path}.groups.{k}", group)
+        self.factors.append({"groups": [group.text for group in groups], "factor": value})
 
     def dump_vars(self, stmt: _Statement) -> None:
-        _variables(_count(stmt, 1, -1), "dump_variables", self.dump_variables)
+        self.collect(_count(stmt, 1, -1), self.dump_variables, "output.snapshots.variables")
 
     def probe_vars(self, stmt: _Statement) -> None:
-        _variables(_count(stmt, 1, -1), "probe_dump_variables", self.probe_variables)
+        self.collect(_count(stmt, 1, -1), self.probe_variables)
         self.probe_variables_at = self.probe_variables_at or stmt.keyword
 
     def probe(self, stmt: _Statement) -> None:
-        position = _vector(_count(stmt, 3), stmt.keyword.text)
-        kind = stmt.keyword.text.removesuffix("_probe")
-        self.probes.append((stmt.keyword, kind, position))
+        path = f"output.probes.{len(self.probes)}.position"
+        position = self.vector(path, stmt.keyword, _count(stmt, 3), stmt.keyword.text)
+        self.probes.append((stmt.keyword.text.removesuffix("_probe"), position))
 
     def transform(self, stmt: _Statement) -> None:
         region, *rest = _count(stmt, 4)
-        vector = _vector(rest, stmt.keyword.text)
         if region.text not in self.regions:
             raise _Problem(region, f"{stmt.keyword.text}: unknown region {region.text!r} "
                            f"(regions created before this line: {_known(self.regions)})")
+        steps = self.regions[region.text].fields.setdefault("transforms", [])
         step = "rotate" if stmt.keyword.text == "rotate_region" else "translate"
-        self.regions[region.text].transforms.append({step: vector})
+        path = f"regions.{region.text}.transforms.{len(steps)}.{step}"
+        steps.append({step: self.vector(path, stmt.keyword, rest, stmt.keyword.text)})
 
     def group(self, stmt: _Statement) -> None:
         name, *members = _count(stmt, 2, -1)
-        _name(name, "group")
-        self.groups.setdefault(name.text, []).extend((name, member) for member in members)
+        path = f"groups.{name.text}"
+        self.mark(path, name)
+        group = self.groups.setdefault(name.text, [])
+        for member in members:
+            self.mark(f"{path}.{len(group)}", member)
+            group.append(member.text)
 
     # blocks
 
     def region(self, block: _Block) -> None:
         (name,) = _count(block, 1)
-        _name(name, "create_region")
         if name.text in self.regions:
             raise _Problem(name, f"create_region: region {name.text!r} is created twice "
                            f"(first at line {self.regions[name.text].name.line})")
         region = _Region(name)
         self.regions[name.text] = region
+        self.mark(f"regions.{name.text}", name)
         for stmt in block.body:
-            self.guard(lambda s: self.region_statement(region, s), stmt)
-        for keyword, what in (("type", "shape"), ("density", "density"),
-                              ("eos_material", "eos")):
-            if keyword not in region.seen:
-                self.problems.append((name, f"region {name.text!r} has no {keyword} "
-                                      f"(its {what} is required)"))
+            self.guard(self.region_statement, region, stmt)
 
     def region_statement(self, region: _Region, stmt: _Statement) -> None:
         name = stmt.keyword.text
         if name not in _REGION_KEYWORDS:
-            if name in self.top or no_counterpart_reason(name) is not None:
+            if name in self.top or _no_counterpart_reason(name) is not None:
                 raise _Problem(stmt.keyword, f"{name} is not allowed inside a create_region "
                                "block")
             raise _Problem(stmt.keyword, f"unknown keyword {name!r} in a create_region block "
                            f"(known there: {', '.join(_REGION_KEYWORDS)})")
-        # Marked as given first, so that a bad value is not also reported as missing.
         self.once(stmt, region.seen)
-        if name == "density":
-            (value,) = _count(stmt, 1)
-            region.density = _number(value, "density")
+        path = f"regions.{region.name.text}"
+        if name == "type":
+            region.fields["shape"] = self.shape(f"{path}.shape", stmt)
         elif name == "velocity":
-            region.velocity = _vector(_count(stmt, 3), "velocity")
-        elif name == "type":
-            region.shape = self.shape(region, stmt)
+            region.fields["velocity"] = self.vector(f"{path}.velocity", stmt.keyword,
+                                                    _count(stmt, 3), "velocity")
         else:
             (value,) = _count(stmt, 1)
-            if name.endswith("_material"):
-                _name(value, name)
-            setattr(region, name.removesuffix("_material"), value)
+            region.words[name] = value
+            if name == "density":
+                region.fields["density"] = _number(value, "density")
+                self.mark(f"{path}.density", value)
+            elif name.endswith("_material"):
+                key = name.removesuffix("_material")
+                region.fields[key] = value.text
+                self.mark(f"{path}.{key}", value)
 
-    def shape(self, region: _Region, stmt: _Statement) -> dict[str, Any]:
-        args = _count(stmt, 1, -1)
-        kind, rest = args[0], args[1:]
-        if kind.text not in _SHAPES:
-            raise _Problem(kind, f"unknown region type {kind.text!r} "
-                           f"(known: {', '.join(_SHAPES)})")
+    def shape(self, path: str, stmt: _Statement) -> dict[str, Any]:
+        kind, *rest = _count(stmt, 1, -1)
+        self.mark(path, kind)
         if kind.text == "box":
-            return self.box(region, stmt, rest)
-        wanted = ("radius",) if kind.text == "sphere" else ("radius", "length")
-        usage = "type " + kind.text + "".join(f" {w} {w[0].upper()}" for w in wanted)
-        if len(rest) != 2 * len(wanted):
-            raise _Problem(stmt.keyword, f"wrong number of arguments: {usage}, got "
-                           f"{len(args)} arguments")
+            return self.box(path, stmt, rest)
+        if len(rest) % 2:
+            raise _Problem(stmt.keyword, f"type {kind.text}: expected KEY VALUE pairs after "
+                           f"the shape type ({_USAGE['type']}), got {len(rest)} words")
         shape: dict[str, Any] = {"type": kind.text}
-        values: dict[str, float] = {}
         for key, value in zip(rest[::2], rest[1::2]):
-            if key.text not in wanted:
-                raise _Problem(key, f"type {kind.text}: expected {' and '.join(wanted)}, "
-                               f"got {key.text!r} ({usage})")
-            if key.text in values:
+            if key.text in shape:
                 raise _Problem(key, f"type {kind.text}: {key.text} given twice")
-            values[key.text] = _number(value, f"type {kind.text} {key.text}")
-        shape.update((key, values[key]) for key in wanted)
+            shape[key.text] = _number(value, f"type {kind.text} {key.text}")
+            self.mark(f"{path}.{key.text}", value)
         return shape
 
-    def box(self, region: _Region, stmt: _Statement, rest: list[_Token]) -> dict[str, Any]:
+    def box(self, path: str, stmt: _Statement, rest: list[_Token]) -> dict[str, Any]:
         usage = "type box lower X Y [Z] upper X Y [Z], or type box X0 Y0 X1 Y1"
         if rest and rest[0].text == "lower":
             uppers = [k for k, token in enumerate(rest) if token.text == "upper"]
             if len(uppers) != 1:
                 raise _Problem(stmt.keyword, f"type box: expected one 'upper' ({usage})")
-            lower, upper = rest[1:uppers[0]], rest[uppers[0] + 1:]
-            if not (1 <= len(lower) <= 3 and len(upper) == len(lower)):
-                raise _Problem(stmt.keyword, f"wrong number of arguments: lower and upper "
-                               f"need the same number (1 to 3) of numbers, got {len(lower)} "
-                               f"and {len(upper)} ({usage})")
-            return {"type": "box", "lower": _vector(lower, "type box lower"),
-                    "upper": _vector(upper, "type box upper")}
-        if len(rest) not in (2, 4, 6):
-            raise _Problem(stmt.keyword, f"wrong number of arguments: a box corner to corner "
-                           f"takes 2 x dimension numbers, got {len(rest)} ({usage})")
-        numbers = _vector(rest, "type box")
-        half = len(numbers) // 2
-        region.box_corners = (stmt.keyword, numbers)
-        return {"type": "box", "lower": numbers[:half], "upper": numbers[half:]}
+            u = uppers[0]
+            corners = {"lower": (rest[0], rest[1:u]), "upper": (rest[u], rest[u + 1:])}
+        else:
+            if not rest or len(rest) % 2:
+                raise _Problem(stmt.keyword, f"wrong number of arguments: a box corner to "
+                               f"corner takes 2 x dimension numbers, got {len(rest)} ({usage})")
+            half = len(rest) // 2
+            corners = {"lower": (stmt.keyword, rest[:half]),
+                       "upper": (stmt.keyword, rest[half:])}
+        return {"type": "box", **{corner: self.vector(f"{path}.{corner}", at, tokens,
+                                                      f"type box {corner}")
+                                  for corner, (at, tokens) in corners.items()}}
 
     def parameters(self, block: _Block) -> None:
-        kind = block.keyword.text
-        models, table, noun = ((_EOS_MODELS, self.eos, "EOS") if kind == "eos_parameters"
-                               else (_STRENGTH_MODELS, self.strength, "strength"))
+        kind = block.keyword.text.removesuffix("_parameters")
+        table = self.materials[kind]
         model, name = _count(block, 2)
-        if model.text not in models:
-            raise _Problem(model, f"{kind}: unknown {noun} model {model.text!r} "
-                           f"(known: {', '.join(models)})")
-        _name(name, kind)
+        _name(name, block.keyword.text)
         if name.text in table:
-            raise _Problem(name, f"{kind}: {name.text!r} is defined twice (first at line "
-                           f"{table[name.text].name.line})")
-        wanted = models[model.text]
-        params: dict[str, float] = {}
-        seen: dict[str, _Token] = {}
+            raise _Problem(name, f"{block.keyword.text}: {name.text!r} is defined twice "
+                           f"(first at line {table[name.text].name.line})")
+        path = f"materials.{kind}.{name.text}"
+        self.mark(path, name)
+        self.mark(f"{path}.model", model)
+        fields: dict[str, Any] = {"model": model.text}
+        seen = {"model": model}
 
         def parameter(stmt: _Statement) -> None:
-            key = stmt.keyword.text
-            if key not in wanted:
-                raise _Problem(stmt.keyword, f"unknown keyword {key!r} for {noun} model "
-                               f"{model.text} (known: {', '.join(wanted)})")
             self.once(stmt, seen)
             (value,) = _count(stmt, 1)
-            params[key] = _number(value, key)
+            fields[stmt.keyword.text] = _number(value, stmt.keyword.text)
+            self.mark(f"{path}.{stmt.keyword.text}", value)
 
         for stmt in block.body:
             self.guard(parameter, stmt)
-        missing = [key for key, required in wanted.items() if required and key not in seen]
-        if missing:
-            self.problems.append((name, f"{kind} {name.text}: missing {', '.join(missing)}"))
-        table[name.text] = _Material(model.text, name, params)
+        table[name.text] = _Material(name, fields)
 
     # checks that need the whole deck
 
     def finish(self) -> None:
-        strength_on = self.values.get("strength", (True, None))
         for region in self.regions.values():
-            self.guard(lambda r: self.check_materials(r, strength_on), region)
-            if region.box_corners is not None and "dimension" in self.values:
-                token, numbers = region.box_corners
-                d = self.values["dimension"]
-                if len(numbers) != 2 * d:
-                    self.problems.append((token, f"type box: corner to corner takes "
-                                          f"2 x dimension = {2 * d} numbers in {d}D, got "
-                                          f"{len(numbers)}"))
-        owner: dict[str, str] = {}
-        for group, members in self.groups.items():
-            for name, member in members:
-                if member.text not in self.regions:
-                    self.problems.append((member, f"group {group}: unknown region "
-                                          f"{member.text!r} (regions: {_known(self.regions)})"))
-                elif owner.get(member.text) == group:
-                    self.problems.append((member, f"group {group}: region {member.text!r} "
-                                          "is listed twice"))
-                elif member.text in owner:
-                    self.problems.append((member, f"group {group}: region {member.text!r} is "
-                                          f"already in group {owner[member.text]!r} (a region "
-                                          "may be in one group at most)"))
-                else:
-                    owner[member.text] = group
-        disconnect, _ = self.values.get("disconnect_objects", (False, None))
-        for keyword, _, first, second in self.factors:
-            if not disconnect:
-                self.problems.append((keyword, "disconnect_factor needs disconnect_objects "
-                                      "TRUE (without it no factor is applied)"))
-            for token in (first, second):
-                if token.text not in self.groups:
-                    self.problems.append((token, f"disconnect_factor: unknown group "
-                                          f"{token.text!r} (groups: {_known(self.groups)})"))
-        if self.probes and not self.probe_variables:
-            self.problems.append((self.probes[0][0], f"{self.probes[0][0].text}: no "
-                                  "probe_dump_variables in the deck, so the probe records "
-                                  "nothing"))
+            for kind in ("eos", "strength"):
+                self.guard(self.check_material, region, kind)
+        for index in range(len(self.probes)):
+            for k, token in enumerate(self.probe_variables.values()):
+                self.mark(f"output.probes.{index}.variables.{k}", token)
         if self.probe_variables_at is not None and not self.probes:
             self.warn(self.probe_variables_at, "probe_dump_variables: the deck has no probes; "
                       "ignored")
 
-    def check_materials(self, region: _Region, strength_on: tuple[bool, _Token | None]) -> None:
+    def check_material(self, region: _Region, kind: str) -> None:
+        """A region's `{kind}_model` against its parameter set; `strength FALSE` applied."""
         label = f"region {region.name.text}"
-        if region.eos is not None:
-            self.check_model(label, region.eos, region.eos_model, self.eos, "eos")
-        elif region.eos_model is not None:
-            raise _Problem(region.eos_model, f"{label}: eos_model without eos_material")
-        on, switch = strength_on
-        if not on:
-            given = region.strength or region.strength_model
+        material = region.words.get(f"{kind}_material")
+        model = region.words.get(f"{kind}_model")
+        if kind == "strength" and self.strength_off is not None:
+            given = material or model
             if given is not None:
-                keyword = "strength_material" if region.strength else "strength_model"
+                keyword = "strength_material" if material else "strength_model"
                 self.warn(given, f"{keyword}: ignored because strength is FALSE (line "
-                          f"{switch.line}); region {region.name.text} is a fluid")
-            region.strength = None
+                          f"{self.strength_off.line}); {label} is a fluid")
+            region.fields.pop("strength", None)
             return
-        if region.strength is not None:
-            self.check_model(label, region.strength, region.strength_model, self.strength,
-                             "strength")
-        elif region.strength_model is not None:
-            raise _Problem(region.strength_model,
-                           f"{label}: strength_model without strength_material")
-
-    def check_model(self, label: str, material: _Token, model: _Token | None,
-                    table: dict[str, _Material], kind: str) -> None:
-        if material.text not in table:
-            raise _Problem(material, f"{label}: {kind}_material {material.text!r} has no "
-                           f"{kind}_parameters in the deck (defined: {_known(table)})")
-        defined = table[material.text]
-        if model is not None and model.text != defined.model:
+        if model is None:
+            return
+        if material is None:
+            raise _Problem(model, f"{label}: {kind}_model without {kind}_material")
+        defined = self.materials[kind].get(material.text)  # an unknown one is the spec's to report
+        if defined is not None and model.text != defined.model:
             raise _Problem(model, f"{label}: {kind}_model {model.text!r} disagrees with "
                            f"{kind}_parameters {material.text} (line {defined.name.line}), "
                            f"which is {defined.model!r}")
 
-    # the spec dict, in the spec's field order
+    # the spec dict, and the spec's problems in the deck
 
     def spec(self) -> dict[str, Any]:
-        v = self.values
-        data: dict[str, Any] = {}
-        titles = [v[key] for key in ("problem_title", "run_title") if key in v]
-        if titles:
-            data["title"] = " ".join(titles)
-        data["units"] = "cgs"
-        if "dimension" in v:
-            data["dimension"] = v["dimension"]
-        materials: dict[str, Any] = {}
-        if self.eos:
-            materials["eos"] = {name: {"model": m.model, **_ordered(m.params, _EOS_MODELS[m.model])}
-                                for name, m in self.eos.items()}
-        if self.strength:
-            materials["strength"] = {
-                name: {"model": m.model, **_ordered(m.params, _STRENGTH_MODELS[m.model])}
-                for name, m in self.strength.items()
-            }
-        if materials:
-            data["materials"] = materials
+        fields = dict(self.fields)
+        if self.titles:
+            fields["title"] = " ".join(self.titles[key] for key in ("problem_title", "run_title")
+                                       if key in self.titles)
+        fields["units"] = "cgs"
+        for kind, table in self.materials.items():
+            if table:
+                fields[f"materials.{kind}"] = {name: m.fields for name, m in table.items()}
         if self.regions:
-            data["regions"] = {name: _region_dict(region) for name, region in self.regions.items()}
+            fields["regions"] = {name: {key: r.fields[key] for key in _REGION_FIELDS
+                                        if key in r.fields} for name, r in self.regions.items()}
         if self.groups:
-            data["groups"] = {name: [member.text for _, member in members]
-                              for name, members in self.groups.items()}
-        coupling: dict[str, Any] = {}
-        if "disconnect_objects" in v:
-            coupling["disconnect_objects"] = v["disconnect_objects"][0]
+            fields["groups"] = self.groups
         if self.factors:
-            coupling["factors"] = [{"groups": [a.text, b.text], "factor": f}
-                                   for _, f, a, b in self.factors]
-        if "disconnect_damage" in v:
-            coupling["disconnect_damage"] = v["disconnect_damage"][0]
-        if coupling:
-            data["coupling"] = coupling
-        if "nparticles" in v:
-            data["particles"] = {"nparticles": v["nparticles"]}
-        smoothing = {}
-        if "h_inp" in v:
-            smoothing["h_inp"] = v["h_inp"]
-        if "h_vary" in v:
-            smoothing["h_vary"] = v["h_vary"][0]
-        if "average_nn" in v:
-            smoothing["average_nn"] = v["average_nn"]
-        if smoothing:
-            data["smoothing"] = smoothing
-        if "density_method" in v:
-            data["density_method"] = v["density_method"]
-        control: dict[str, Any] = {}
-        if "max_time" in v:
-            control["max_time"] = v["max_time"]
-        if v.get("max_steps"):
-            control["max_steps"] = v["max_steps"]
-        if control:
-            data["control"] = control
-        output = self.output()
-        if output:
-            data["output"] = output
+            fields["coupling.factors"] = self.factors
+        if fields.get("control.max_steps") == 0:  # SPHINX: no limit
+            del fields["control.max_steps"]
+        interval = fields.get("output.history.interval")
+        if interval is not None and interval < _EVERY_STEP_FRACTION * fields.get(
+                "control.max_time", 0.0):
+            fields["output.history.interval"] = 0.0
+        if self.probes:
+            fields["output.probes"] = self.probe_list()
+        if self.dump_variables:
+            fields["output.snapshots.variables"] = list(self.dump_variables)
+        data: dict[str, Any] = {}
+        for path in _ORDER:
+            if path in fields:
+                _put(data, path, fields[path])
         return data
 
-    def output(self) -> dict[str, Any]:
-        v = self.values
-        output: dict[str, Any] = {}
-        if "history_dump_deltat" in v:
-            interval = v["history_dump_deltat"]
-            if "max_time" in v and interval < EVERY_STEP_FRACTION * v["max_time"]:
-                interval = 0.0
-            output["history"] = {"interval": interval}
-        if self.probes:
-            counts: dict[str, int] = {}
-            probes = []
-            for _, kind, position in self.probes:
-                counts[kind] = counts.get(kind, 0) + 1
-                probes.append({"name": f"{kind}_{counts[kind]}", "kind": kind,
-                               "position": position, "variables": list(self.probe_variables)})
-            output["probes"] = probes
-        snapshots: dict[str, Any] = {}
-        if "plot_dump_deltat" in v:
-            snapshots["interval"] = v["plot_dump_deltat"]
-        if self.dump_variables:
-            snapshots["variables"] = list(self.dump_variables)
-        if snapshots:
-            output["snapshots"] = snapshots
-        if "restart_dump_deltat" in v:
-            output["restart"] = {"interval": v["restart_dump_deltat"]}
-        return output
+    def probe_list(self) -> list[dict[str, Any]]:
+        counts: dict[str, int] = {}
+        probes = []
+        for kind, position in self.probes:
+            counts[kind] = counts.get(kind, 0) + 1
+            probes.append({"name": f"{kind}_{counts[kind]}", "kind": kind,
+                           "position": position, "variables": list(self.probe_variables)})
+        return probes
 
+    def in_deck(self, error: SpecError) -> SpecError:
+        """The spec's problems at the deck tokens their fields came from, in deck order
+        (after those at fields the deck never set, which keep their field path)."""
+        unplaced, placed = [], []
+        for path, reason in error.problems:
+            token = self.token_for(path)
+            if token is None:
+                unplaced.append((path, reason))
+            else:
+                placed.append((token, f"{path}: {reason}"))
+        return SpecError(unplaced + _in_deck_order(placed), error.source)
 
-def _ordered(params: dict[str, float], order: dict[str, bool]) -> dict[str, float]:
-    return {key: params[key] for key in order if key in params}
-
-
-def _region_dict(region: _Region) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    if region.shape is not None:
-        out["shape"] = region.shape
-    if region.density is not None:
-        out["density"] = region.density
-    if region.velocity is not None:
-        out["velocity"] = region.velocity
-    if region.eos is not None:
-        out["eos"] = region.eos.text
-    if region.strength is not None:
-        out["strength"] = region.strength.text
-    if region.transforms:
-        out["transforms"] = region.transforms
-    return out
+    def token_for(self, path: str) -> _Token | None:
+        """The token of the longest marked prefix of `path` (a field or one of its parents)."""
+        while path:
+            if path in self.where:
+                return self.where[path]
+            path = path.rpartition(".")[0]
+        return None
 
 
 def _keyword_test(importer: _Importer) -> Callable[[str, str], bool]:
     """Whether a word starts a statement in a context (to spot a missing ';')."""
-    parameters = {key for table in (_EOS_MODELS, _STRENGTH_MODELS)
-                  for params in table.values() for key in params}
 
     def is_keyword(word: str, context: str) -> bool:
         if context == "region":
             return word in _REGION_KEYWORDS
-        if context == "parameters":
-            return word in parameters
+        if context == "parameters":  # `KEY NUMBER;` statements
+            return not _NUMBER.fullmatch(word)
         return (word in importer.top or word in _END_OF
-                or no_counterpart_reason(word) is not None)
+                or _no_counterpart_reason(word) is not None)
 
     return is_keyword
 
@@ -976,22 +873,32 @@ def _keyword_test(importer: _Importer) -> Callable[[str, str], bool]:
 # --- public API ----------------------------------------------------------------
 
 
-def import_deck(text: str, source: str = "<deck>") -> tuple[dict[str, Any], list[str]]:
-    """Translate SPHINX deck `text` into (a run-spec dict for `parse_spec`, warnings).
-
-    Warnings (deck order) name each statement that has no counterpart in a run spec,
-    or that was ignored, with its line. Raises `SpecError` (paths `line L, column C`,
-    `source` as the file) for any syntax or semantic error; see the module docstring.
-    """
-    importer = _Importer(source)
+def _import(text: str, source: str) -> tuple[dict[str, Any], RunSpec, list[str]]:
+    """(spec dict, validated RunSpec, warnings) of deck `text`; see the module docstring."""
+    importer = _Importer()
     items = _Parser(_tokens(text, source), source, _keyword_test(importer)).deck()
     importer.run(items)
     importer.finish()
     if importer.problems:
-        ordered = sorted(importer.problems, key=lambda p: (p[0].line, p[0].column))
-        raise SpecError([(token.at, reason) for token, reason in ordered], source)
+        raise SpecError(_in_deck_order(importer.problems), source)
+    data = importer.spec()
+    try:
+        spec = parse_spec(data, source)
+    except SpecError as error:
+        raise importer.in_deck(error) from None
     warnings = [text for _, _, text in sorted(importer.warnings, key=lambda w: (w[0], w[1]))]
-    return importer.spec(), warnings
+    return data, spec, warnings
+
+
+def import_deck(text: str, source: str = "<deck>") -> tuple[dict[str, Any], list[str]]:
+    """Translate and validate SPHINX deck `text`: (the run-spec dict, warnings).
+
+    Warnings (deck order) name each statement that has no counterpart in a run spec,
+    or that was ignored, with its line. Raises `SpecError` (paths `line L, column C`,
+    `source` as the file) for any error; see the module docstring.
+    """
+    data, _, warnings = _import(text, source)
+    return data, warnings
 
 
 def import_file(path: str | Path) -> tuple[RunSpec, list[str]]:
@@ -1001,9 +908,8 @@ def import_file(path: str | Path) -> tuple[RunSpec, list[str]]:
     source is `path`.
     """
     source = str(path)
-    text = read_text(path, "deck")
-    data, warnings = import_deck(text, source)
-    return parse_spec(data, source), warnings
+    _, spec, warnings = _import(read_text(path, "deck"), source)
+    return spec, warnings
 
 
 def render_spec_yaml(
