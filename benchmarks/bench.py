@@ -74,6 +74,7 @@ def worker(n: int, threads: int, steps: int, repeats: int, fluid: bool) -> dict:
     import numba
 
     from solver import Simulation
+    from sphstudy.runner.output import ResultFile
     from sphstudy.runner.recorders import Recorders
     from sphstudy.runner.scene import build_scene
 
@@ -91,7 +92,8 @@ def worker(n: int, threads: int, steps: int, repeats: int, fluid: bool) -> dict:
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     spec = scene_spec(n, fluid)
     scene, sim = simulation(spec)
-    recorders = Recorders(spec, scene)
+    results = ResultFile.create(Path(tempfile.mkdtemp()) / "bench.nc", spec, scene)
+    recorders = Recorders(spec, scene, results)  # its "output" phase includes the file writes
     sim.step()  # the first step outside the clock
     runs = []
     for _ in range(repeats):
@@ -111,6 +113,7 @@ def worker(n: int, threads: int, steps: int, repeats: int, fluid: bool) -> dict:
         phases["update"] = wall - out - sum(phases.get(p, 0.0) for p in
                                             ("neighbours", "pairs", "pointwise"))
         runs.append({"wall": wall, "pairs": pairs, "phases": phases})
+    results.close()
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     npart = len(sim.state.m)
     med = lambda f: float(np.median([f(r) for r in runs]))  # noqa: E731
@@ -136,7 +139,8 @@ def _run_worker(n, threads, steps, repeats, fluid, env=None) -> dict:
 def startup(cache_dir: str) -> float:
     """Seconds from a fresh interpreter to the end of the first step of a tiny run."""
     env = {**os.environ, "NUMBA_CACHE_DIR": cache_dir}
-    code = ("import time; t = time.perf_counter(); import sphstudy; "
+    code = ("import sys; sys.path.insert(0, 'tests'); "  # the tests' tiny spec
+            "import time; t = time.perf_counter(); import sphstudy; "
             "from tiny_specs import tiny_spec; "
             "s = sphstudy.parse_spec(tiny_spec()); "
             "s = s.model_copy(update={'control': s.control.model_copy(update={'max_steps': 1})}); "

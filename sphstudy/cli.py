@@ -77,10 +77,11 @@ def run(
 ):
     """Run a spec and write one netCDF4 result file."""
     s, _ = _load(spec)
-    if output.exists() and not overwrite:
+    resuming = resume and restart_path(output).exists()  # continues the unfinished output
+    if output.exists() and not overwrite and not resuming:
         err.print(Text.assemble(("error", "red"), f": {output} exists; pass --overwrite to replace it"))
         raise typer.Exit(EXIT_SPEC)
-    if resume and not restart_path(output).exists():
+    if resume and not resuming:
         err.print(f"no restart dump at {restart_path(output)}; starting from t = 0", markup=False)
     progress = Progress(TextColumn("[bold]t = {task.fields[t]:.4g}"), BarColumn(),
                         TextColumn("{task.percentage:>5.1f}%"), TextColumn("step {task.fields[step]}"),
@@ -106,7 +107,8 @@ def run(
             raise typer.Exit(EXIT_INTERRUPTED)
         except SpecError as exc:
             _fail(exc, spec)
-    a = tree.attrs
+    with tree:
+        a = dict(tree.attrs)
     msg = (f"{output}: {a['status']} at t = {a['end_time']:.6g} after {a['steps']} steps, "
            f"{a['wall_time']:.1f} s wall, {a['particle_steps_per_second']:.3g} particle-steps/s")
     if a["status"] != "completed":

@@ -2,12 +2,12 @@
 
 A resumed run must equal the uninterrupted one bit for bit (docs/model.md section 9), whether
 it was interrupted in-process (Ctrl-C: the runner dumps and re-raises) or killed outright
-(SIGKILL: only the last periodic dump survives).
+(SIGKILL: only the last periodic dump survives). Either way the result file is left
+unfinished (no ``status``) and the resumed run continues it.
 """
 
 from __future__ import annotations
 
-import pickle
 import signal
 import subprocess
 import sys
@@ -81,10 +81,12 @@ def test_resume_after_interrupt_in_process_is_bit_identical(tmp_path, stop_step)
     b_path = tmp_path / "b.nc"
     with pytest.raises(KeyboardInterrupt):
         sphstudy.run(spec, b_path, progress=_StopAt(stop_step))
-    # An interrupted run leaves its restart dump and no result (nor a temporary file).
-    assert _names(tmp_path) == ["a.nc", "b.nc.restart"]
-    with open(restart_path(b_path), "rb") as fh:
-        assert pickle.load(fh)["state"]["step"] == stop_step
+    # An interrupted run leaves its restart dump and an unfinished result (no temporary file).
+    assert _names(tmp_path) == ["a.nc", "b.nc", "b.nc.restart"]
+    assert _dumped_step(restart_path(b_path)) == stop_step
+    with xr.open_datatree(b_path) as partial:
+        assert "status" not in partial.attrs
+        assert partial["history"].ds["step"].values[-1] == stop_step
 
     b = sphstudy.run(spec, b_path, resume=True)
     assert _names(tmp_path) == ["a.nc", "b.nc"]  # the dump is removed once the result is written
@@ -135,9 +137,9 @@ def _long_spec() -> dict[str, Any]:
 
 def _dumped_step(path: Path) -> int | None:
     try:
-        with open(path, "rb") as fh:
-            return int(pickle.load(fh)["state"]["step"])
-    except (FileNotFoundError, EOFError, pickle.UnpicklingError):
+        with np.load(path, allow_pickle=False) as dump:
+            return int(dump["state.step"])
+    except FileNotFoundError:
         return None
 
 
@@ -179,8 +181,8 @@ def test_resume_after_sigkill_is_bit_identical(tmp_path):
         pytest.skip("the run always finished before the restart dump could be seen")
 
     assert proc.returncode == -signal.SIGKILL
-    assert not out.exists()
-    assert not list(tmp_path.glob(".b.nc.*.tmp"))  # no half-written result
+    with xr.open_datatree(out) as partial:  # unfinished, readable
+        assert "status" not in partial.attrs
     dumped = _dumped_step(dump)
     assert dumped is not None and killed_at <= dumped < total  # killed mid-run
 
@@ -224,14 +226,14 @@ def _interrupted_dump(tmp_path: Path) -> Path:
 ])
 def test_restart_from_another_spec_is_refused(tmp_path, change):
     out = _interrupted_dump(tmp_path)
-    before = restart_path(out).read_bytes()
+    before, partial = restart_path(out).read_bytes(), out.read_bytes()
     with pytest.raises(SpecError) as info:
         sphstudy.run(parse_spec(tiny_spec(**change)), out, resume=True)
     message = str(info.value)
     assert str(restart_path(out)) in message
     assert "different spec" in message and "without --resume" in message
-    assert not out.exists()
     assert restart_path(out).read_bytes() == before  # the dump is kept as it was
+    assert out.read_bytes() == partial  # and so is the unfinished result
 
 
 def test_cli_refuses_restart_from_another_spec_with_a_message(tmp_path, spec_file, cli):
@@ -242,7 +244,7 @@ def test_cli_refuses_restart_from_another_spec_with_a_message(tmp_path, spec_fil
     assert "Traceback" not in result.output
     assert f"error: {other}: restart file {restart_path(out)} was made by a different spec" \
         in result.output
-    assert not out.exists() and restart_path(out).exists()
+    assert out.exists() and restart_path(out).exists()
 
 
 # --- (c) an unstable run still writes its result -------------------------------

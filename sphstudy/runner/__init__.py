@@ -1,5 +1,6 @@
-"""One run: scene building, the run loop, its recorders and its result file."""
+"""One run: scene building, the run loop, its recorders, its result file and restart dumps."""
 
-from .loop import restart_path, run
+from .loop import run
+from .restart import restart_path
 
 __all__ = ["restart_path", "run"]

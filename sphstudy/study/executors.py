@@ -43,7 +43,7 @@ def run_case(spec_data: str, directory: str, key: str) -> dict[str, Any]:
     from ..runner import run  # here, not at the top: loading a study must not load numba
 
     store = CaseStore(directory)
-    output, restart = store.result_path(key), store.restart_path(key)
+    output, restart = store.partial_path(key), store.restart_path(key)
     command = ["sphstudy", "study", f"case {key}"]
     try:
         with store.progress_writer(key) as report:
@@ -57,14 +57,13 @@ def run_case(spec_data: str, directory: str, key: str) -> dict[str, Any]:
                     raise
                 restart.unlink(missing_ok=True)  # a dump we cannot use
                 tree = run(spec, output, overwrite=True, progress=report, command=command)
+        with tree:  # read lazily from `output`: closed before the rename
+            a = dict(tree.attrs)
+        os.replace(output, store.result_path(key))
         store.failure_path(key).unlink(missing_ok=True)
-        try:
-            a = tree.attrs
-            return {"status": str(a["status"]), "reason": str(a["reason"]),
-                    "steps": int(a["steps"]), "wall_time": float(a["wall_time"]),
-                    "particle_steps_per_second": float(a["particle_steps_per_second"])}
-        finally:
-            tree.close()  # the tree may be read lazily from `output`
+        return {"status": str(a["status"]), "reason": str(a["reason"]),
+                "steps": int(a["steps"]), "wall_time": float(a["wall_time"]),
+                "particle_steps_per_second": float(a["particle_steps_per_second"])}
     except KeyboardInterrupt:
         raise
     except BaseException as exc:  # noqa: BLE001 -- any failure is the case's result

@@ -66,11 +66,16 @@ class CaseStore:
     def progress_path(self, key: str) -> Path:
         return self.cases / f"{key}{_PROGRESS}"
 
+    def partial_path(self, key: str) -> Path:
+        """Where case `key` streams its result while it runs; renamed to
+        :meth:`result_path` once finished, so a result in ``cases/`` is a finished one."""
+        return self.cases / f"{key}.nc.part"
+
     def restart_path(self, key: str) -> Path:
         """The runner's restart dump of case `key` (the runner owns that name)."""
         from ..runner import restart_path  # imports numba: only for running cases
 
-        return restart_path(self.result_path(key))
+        return restart_path(self.partial_path(key))
 
     def read_status(self, key: str) -> dict[str, Any] | None:
         """The summary attrs of the finished case `key`, or None if its result file is

@@ -46,6 +46,18 @@ class StabilityMonitor:
         self.max_clumped = 0.0  # largest fraction of particles in a close pair seen
         self._fraction = np.empty(len(s.m))
 
+    #: The numbers a resumed run needs to go on checking as if it had not stopped.
+    _SAVED = ("energy0", "scale", "max_energy_error", "closest", "max_clumped")
+
+    def state(self):
+        """The monitor's running numbers, for restart dumps."""
+        return {name: getattr(self, name) for name in self._SAVED}
+
+    def restore(self, saved):
+        """Continue from :meth:`state` of a dumped run."""
+        for name in self._SAVED:
+            setattr(self, name, float(saved[name]))
+
     def check(self, sim, force=False):
         """Run the due checks; stop ``sim`` (``sim.stop``) at the first that fails."""
         s = sim.state
