@@ -144,6 +144,7 @@ def _dumped_step(path: Path) -> int | None:
 
 
 @pytest.mark.skipif(not SPHSTUDY.exists(), reason="the sphstudy console script is not installed")
+@pytest.mark.slow
 def test_resume_after_sigkill_is_bit_identical(tmp_path):
     data = _long_spec()
     spec_path = write_spec(tmp_path / "spec.yaml", data)

@@ -244,6 +244,7 @@ def test_unstable_and_failing_cases_do_not_stop_the_others(tmp_path):
     assert (again.ran, again.skipped) == (2, 2)  # failures are retried, results kept
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_the_same_dataset(main_study, tmp_path):
     distributed = pytest.importorskip("distributed")
     path, out, _ = main_study
@@ -254,6 +255,7 @@ def test_dask_cluster_gives_the_same_dataset(main_study, tmp_path):
     xr.testing.assert_equal(timing_free(open_study(tmp_path / "dask")), timing_free(open_study(out)))
 
 
+@pytest.mark.slow
 def test_killed_study_resumes_without_recomputing(tmp_path):
     axes = [{"field": "coupling.mode", "values": ["partial"]},
             {"field": "coupling.factor", "values": [0.0, 0.25, 0.5, 1.0]}]
