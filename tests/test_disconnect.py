@@ -1,13 +1,14 @@
 """Groups and disconnects (docs/model.md section 5): the pair weight, its effect on the force
 across an interface, conservation for every factor, and f = 0 reproducing a welded run."""
 
+import copy
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import sphstudy
-from solver.coupling import NORMAL_STRESS, PRESSURE, SEPARATION, in_tension, pair_weight
+from solver.coupling import NORMAL_STRESS, PRESSURE, SEPARATION, TENSION, in_tension, pair_weight
 from solver.simulation import Simulation
 from sphstudy.runner.scene import build_scene
 from tiny_specs import tiny_spec
@@ -127,14 +128,21 @@ def _with(spec, control=None, coupling=None):
 
 @pytest.mark.slow
 def test_factor_zero_is_bit_identical_to_welded_on_the_seed_scene():
-    welded = _with(_seed("seed_scene.yaml"), control={"max_steps": 300})
-    zero = _with(welded, coupling={"disconnect_objects": True,
-                                   "factors": [{"groups": ["cone", "cylinder"], "factor": 0.0}]})
-    a, b = sphstudy.run(welded), sphstudy.run(zero)
-    for group in ("history", "snapshots", "probes/lagrangian_1"):
-        for name, var in a[group].ds.data_vars.items():
-            if name != "wall_time":
-                np.testing.assert_array_equal(var.values, b[group].ds[name].values, err_msg=name)
+    # every spelling of factor 0 is the all-ones table (tests/test_coupling.py), which the
+    # pair loop skips; here the loop applies it anyway: w = 1 must change nothing
+    scene = build_scene(_seed("seed_scene.yaml"))
+    assert not scene.coupling.objects
+    sims = [Simulation(copy.deepcopy(scene.state), scene.table, copy.deepcopy(scene.numerics),
+                       coupling) for coupling in (scene.coupling,
+                                                   scene.coupling._replace(objects=True))]
+    for sim in sims:
+        sim.initialise()
+        for _ in range(1200):  # about 22 us: past the impact, the interface in tension
+            sim.step()
+    a, b = (sim.state for sim in sims)
+    assert a.t > 2.0e-5 and a.stats[:, :, TENSION].sum() > 0  # weighted pairs there were
+    for name in ("x", "v", "rho", "e", "h", "S", "stats"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
 
 
 @pytest.mark.parametrize("f", [*(pytest.param(f, marks=pytest.mark.slow) for f in (-1.0, 0.0, 1.0, 2.0, 5.0)), 0.5])
