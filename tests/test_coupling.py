@@ -1,12 +1,16 @@
 """One coupling representation: every way of writing a coupling becomes one
 ``CouplingTable``, which is what a study hashes and what the solver reads."""
 
+from typing import get_args
+
 import numpy as np
 import pytest
 from tiny_specs import put, tiny_spec
 
+from solver import TENSION_CODES
 from sphstudy.runner.scene import build_scene
 from sphstudy.spec import SpecError, parse_spec
+from sphstudy.spec.coupling import Tension
 from sphstudy.study import case_key
 
 THREE_GROUPS = {"a": ["flyer"], "b": ["target"], "c": ["third"]}
@@ -75,3 +79,7 @@ def test_a_factor_without_a_mode_is_refused():
     data = put(tiny_spec(), "coupling", {"factor": 0.5})
     with pytest.raises(SpecError, match="a factor needs mode 'partial'"):
         parse_spec(data)
+
+
+def test_every_tension_criterion_has_a_solver_code():
+    assert set(get_args(Tension)) == set(TENSION_CODES)

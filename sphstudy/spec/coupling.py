@@ -17,6 +17,10 @@ from .types import Real, SpecModel
 
 __all__ = ["Coupling", "CouplingTable", "DisconnectFactor"]
 
+#: The tension criteria (``solver.TENSION_CODES``) and failure models.
+Tension = Literal["normal_stress", "pressure", "separation"]
+Failure = Literal["none", "pmin"]
+
 
 class DisconnectFactor(SpecModel):
     """Partial coupling between two groups in tension: w_ij = 1 - factor (docs/model.md section 5)."""
@@ -70,12 +74,12 @@ class Coupling(SpecModel):
     disconnect_damage: bool = Field(
         default=False, description="Cut pairs in tension where either particle has failed."
     )
-    tension: Literal["normal_stress", "pressure", "separation"] = Field(
+    tension: Tension = Field(
         default="normal_stress",
         description="Criterion deciding that a pair is in tension: its normal stress, the "
         "pressure sum, or the pair opening.",
     )
-    failure: Literal["none", "pmin"] = Field(
+    failure: Failure = Field(
         default="none",
         description="Failure model: `none` (pressure cutoff only) or `pmin` (a particle "
         "reaching pmin is failed from then on).",
@@ -108,9 +112,9 @@ class CouplingTable(BaseModel):
 
     groups: tuple[str, ...]
     weights: tuple[tuple[float, ...], ...]
-    tension: Literal["normal_stress", "pressure", "separation"]
+    tension: Tension
     disconnect_damage: bool
-    failure: Literal["none", "pmin"]
+    failure: Failure
 
     @property
     def disconnects(self) -> bool:
