@@ -34,31 +34,8 @@ in three stages, each reported only if the one before found nothing:
    (a missing `dimension`) keeps its field path. No statement is silently dropped:
    what is not translated is an error, or a warning if it is in `NO_COUNTERPART`.
 
-Translation rules a reader of the deck may not guess:
-
-- `title` is `problem_title` and `run_title` joined by a space; `units` is always
-  `cgs` (SPHINX decks are CGS).
-- `history_dump_deltat T` with T below `_EVERY_STEP_FRACTION * max_time` means
-  "every step" (the reference deck writes `1e-12` for that) and becomes
-  `output.history.interval: 0`, with no warning (it is a faithful translation).
-- `max_steps 0` means no limit: `control.max_steps` is left out.
-- `use_grid_gen TRUE` says what a run spec always means and is dropped silently.
-- `strength FALSE` makes every region a fluid: their `strength_material` (and
-  `strength_model`) are ignored with a warning each; the strength parameter sets
-  are still imported into `materials.strength`.
-- Probes are named `lagrangian_1`, `lagrangian_2`, ... and `eulerian_1`, ... in
-  deck order; `probe_dump_variables` (all of them together) applies to every probe.
-- `type SHAPE KEY VALUE ...` gives the shape's fields as they are named in the spec
-  (`type cylinder radius 0.1 length 0.75`); `type box` takes `lower x y [z] upper
-  x y [z]`, or its corners' numbers one after the other.
-- Vectors (`velocity`, `rotate_region`, `translate_region`, probe points) take
-  exactly three numbers, as SPHINX writes them.
-- `dump_variables`, `probe_dump_variables` (each name once), `group`, probes,
-  `disconnect_factor` and the region transforms accumulate in deck order.
-- A region's `eos_model` / `strength_model` only check the model of the named
-  parameter set (which may come later in the deck); they add nothing to the spec.
-
-The dict is built in the spec's field order, with only the fields the deck sets
+The translation rules a reader of a deck may not guess are in docs/choices.md ("SPHINX
+decks"). The dict is built in the spec's field order, with only the fields the deck sets
 (plus `units`), so that its YAML reads like a hand-written spec.
 """
 
