@@ -28,17 +28,19 @@ class PairCoupling(NamedTuple):
     ``weights[a, b]`` is the tension weight of groups a and b (1 on the diagonal);
     ``objects`` is whether any weight differs from 1; ``criterion`` the tension test
     (``TENSION_CODES``); ``cut_damaged`` whether pairs in tension with a failed particle
-    are cut.
+    are cut; ``stress_only`` whether a weight outside [0, 1] reaches only the stress
+    force and its work, every other pair term taking it held in [0, 1] (``clipped``).
     """
 
     weights: np.ndarray
     objects: bool
     criterion: int
     cut_damaged: bool
+    stress_only: bool
 
 
 #: A scene without groups: every pair has w = 1.
-NO_COUPLING = PairCoupling(np.ones((1, 1)), False, NORMAL_STRESS, False)
+NO_COUPLING = PairCoupling(np.ones((1, 1)), False, NORMAL_STRESS, False, True)
 
 
 @njit(cache=True)  # not inlined in numba's IR: its ``sig is None`` branch is pruned by type
@@ -73,3 +75,12 @@ def pair_weight(tension, gi, gj, weights, objects, damaged):
     if damaged:
         w = 0.0
     return w
+
+
+@njit(cache=True, inline="always")
+def clipped(w):
+    """``w`` held in [0, 1]: the weight of the kinematic, viscous and artificial-stress
+    terms when ``stress_only`` (docs/model.md section 5). A negative weight there turns
+    the continuity sum and the strain rate against the motion and the viscosity into
+    anti-damping, which runs away (docs/choices.md, "Weights outside [0, 1]")."""
+    return min(max(w, 0.0), 1.0)

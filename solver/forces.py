@@ -8,7 +8,8 @@ antisymmetric (momentum) or symmetric (the rest) in i and j, so the sums conserv
 momentum and energy to round-off.
 
 Every pair term is multiplied by the pair weight ``w_ij`` of ``coupling.py`` (through
-``m_j w_ij``). Vectors and tensors are held in scalars, so the loop allocates nothing.
+``m_j w_ij``); with ``stress_only`` a weight outside [0, 1] multiplies only the stress
+force and its work, and the other terms take it held in [0, 1] (docs/model.md section 5). Vectors and tensors are held in scalars, so the loop allocates nothing.
 Physics a scene does not use arrives as ``None`` and is compiled out (docs/choices.md,
 "Neighbour search and memory locality").
 """
@@ -16,7 +17,7 @@ Physics a scene does not use arrives as ``None`` and is compiled out (docs/choic
 import numpy as np
 from numba import njit, prange
 
-from .coupling import CROSS, CUT, PARTIAL, TENSION, in_tension, pair_weight
+from .coupling import CROSS, CUT, PARTIAL, TENSION, clipped, in_tension, pair_weight
 from .kernels import SUPPORT, kernel_dwq, kernel_w, kernel_wq
 from .neighbours import col_span, row_span, search_radius
 
@@ -42,6 +43,7 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
     n, dim = x.shape
     two_d = dim > 1
     weights, objects, criterion = coupling.weights, coupling.objects, coupling.criterion
+    stress_only = coupling.stress_only
     an, iw_dp = astress
     for i in prange(n):
         o = order[i]
@@ -119,6 +121,8 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
                     if -mu > mmax:
                         mmax = -mu
                 mj = m[j]
+                split = False  # True: w outside [0, 1] reaches the stress term only
+                mk = mj  # m_j times the weight of the other terms
                 if group is not None or damage is not None:
                     gj = group[j] if group is not None else -1
                     cross = gi >= 0 and gj >= 0 and gi != gj
@@ -129,7 +133,12 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
                         tense = in_tension(criterion, i, j, dx / r, dy / r, vdotx, sig,
                                            rho, p, two_d)
                         w = pair_weight(tense, gi, gj, weights, objects, failed)
+                        if stress_only and (w < 0.0 or w > 1.0):
+                            split = True
+                            mk = m[j] * clipped(w)
                         mj *= w
+                        if not split:
+                            mk = mj
                         if cross:
                             stats[o, gj, CROSS] += 1
                             if tense:
@@ -147,22 +156,30 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
                     sxx = sxxi - p[j] / (rhoj * rhoj)
                     sxy = 0.0
                     syy = sxx
+                rxx = 0.0
+                rxy = 0.0
+                ryy = 0.0
                 if R is not None:
                     f = kernel_wq(kernel, q, 1.0, dim) * iw_dp  # W_ij / W(dp), a function of q
                     fn = (f * f) * (f * f) if an == 4.0 else f ** an  # pow is slow
                     rxx = fn * (rxxi + R[j, 0, 0])
                     rxy = fn * (rxyi + R[j, 0, 1]) if two_d else 0.0
                     ryy = fn * (ryyi + R[j, 1, 1]) if two_d else 0.0
-                    sxx += rxx
-                    sxy += rxy
-                    syy += ryy
-                    qrep += mj * (rxx * dvx * gx + rxy * (dvx * gy + dvy * gx)
+                    qrep += mk * (rxx * dvx * gx + rxy * (dvx * gy + dvy * gx)
                                   + ryy * dvy * gy)
-                ax += mj * ((sxx - pij) * gx + sxy * gy)
-                ay += mj * (sxy * gx + (syy - pij) * gy)
+                if split:
+                    ax += mj * (sxx * gx + sxy * gy) + mk * ((rxx - pij) * gx + rxy * gy)
+                    ay += mj * (sxy * gx + syy * gy) + mk * (rxy * gx + (ryy - pij) * gy)
+                else:
+                    if R is not None:
+                        sxx += rxx
+                        sxy += rxy
+                        syy += ryy
+                    ax += mj * ((sxx - pij) * gx + sxy * gy)
+                    ay += mj * (sxy * gx + (syy - pij) * gy)
                 vg = dvx * gx + dvy * gy
-                qvisc += mj * pij * vg
-                vj = mj / rho[j]
+                qvisc += mk * pij * vg
+                vj = mk / rho[j]
                 if sig is not None or grad is not None:
                     txx += mj * dvx * gx
                     txy += mj * dvx * gy
@@ -244,7 +261,8 @@ def kernel_sum(x, v, m, h, rho, p, sig, group, damage, kernel, lo, size, ncx, nc
                                 vdotx += (v[i, 1] - v[j, 1]) * dy
                             tense = in_tension(criterion, i, j, dx / r, dy / r, vdotx, sig,
                                                rho, p, two_d)
-                            mj *= pair_weight(tense, gi, gj, weights, objects, failed)
+                            w = pair_weight(tense, gi, gj, weights, objects, failed)
+                            mj *= clipped(w) if coupling.stress_only else w
                     acc += mj * kernel_w(kernel, r, hij, dim)
                     count += 1
         rho_sum[i] = acc

@@ -1,4 +1,5 @@
-"""The ``sphstudy`` command line: validate, run, schema, import-sphinx, plot, study and report.
+"""The ``sphstudy`` command line: validate, run, schema, import-sphinx, plot, study, report
+and fit.
 
 Exit codes: 0 success; 1 a spec that cannot be used (file, field path and reason are
 printed); 2 usage errors (typer's own); 3 a run that ended unstable (its result file is
@@ -245,3 +246,56 @@ def report(directory: Path = typer.Argument(..., help="Study directory (holding 
         console.print(table)
     for path in write_report(ds, directory):
         typer.echo(str(path))
+
+
+@app.command()
+def fit(
+    fit_file: Path = typer.Argument(..., help="Fit spec (YAML)."),
+    output: Path = typer.Option(..., "-o", "--output",
+                                help="Fit directory (cases/, fit.nc, report.md and PNGs)."),
+    workers: int = typer.Option(None, "--workers", min=1,
+                                help="Local worker processes (default: the number of CPUs)."),
+    scheduler: str = typer.Option(None, "--scheduler",
+                                  help="Address of a Dask distributed scheduler to run the cases on."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress lines."),
+):
+    """Fit one or two run-spec fields to a reference run or a measured series (finished
+    runs reused) and write DIR/fit.nc and DIR/report.md; exit 3 when a fit found no
+    optimum (no grid point gave a usable run)."""
+    from .fit import load_fit, run_fit
+
+    try:
+        f = load_fit(fit_file)
+    except SpecError as exc:
+        _fail(exc, fit_file)
+    fields = ", ".join(p.field for p in f.parameters)
+    typer.echo(f"{fit_file}: {len(f.points)} fit(s) of {fields} -> {output}")
+
+    def say(line):
+        if not quiet:
+            err.print(line, markup=False, highlight=False, soft_wrap=True)
+
+    try:
+        outcome = run_fit(f, output, workers=workers, scheduler=scheduler, progress=say,
+                          command=["sphstudy", *sys.argv[1:]])
+    except KeyboardInterrupt:
+        err.print("interrupted; finished runs are kept, run the fit again to continue",
+                  markup=False)
+        raise typer.Exit(EXIT_INTERRUPTED)
+    except SpecError as exc:
+        _fail(exc, fit_file)
+    for j, point in enumerate(f.points):
+        result = outcome.results[j]
+        where = ", ".join(f"{k}={v}" for k, v in point.values.items())
+        if result.optimum is None:
+            err.print(Text(f"{where or 'fit'}: no optimum ({result.message})", style="yellow"))
+            continue
+        best = outcome.optimum_index(j)
+        shown = ", ".join(f"{p.field} = {v:.6g} ± {u:.2g}" for p, v, u in
+                          zip(f.parameters, result.optimum, outcome.uncertainty[j]))
+        typer.echo(f"{where + ': ' if where else ''}{shown} (objective "
+                   f"{outcome.objective[j, best]:.4g})")
+    typer.echo(f"{output}: ran {outcome.ran}, reused {outcome.reused} runs; "
+               f"{outcome.dataset}, {outcome.report[0]}")
+    if any(result.optimum is None for result in outcome.results):
+        raise typer.Exit(EXIT_UNSTABLE)

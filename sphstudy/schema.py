@@ -12,6 +12,7 @@ from typing import Any
 
 from pydantic import BaseModel
 
+from .fit.spec import FitSpec
 from .spec import RunSpec
 from .study.spec import StudySpec
 
@@ -21,6 +22,7 @@ __all__ = ["SCHEMA_MODELS", "render_schemas", "schemas", "write_schemas"]
 SCHEMA_MODELS: dict[str, type[BaseModel]] = {
     "run_spec.schema.json": RunSpec,
     "study_spec.schema.json": StudySpec,
+    "fit_spec.schema.json": FitSpec,
 }
 
 

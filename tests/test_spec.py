@@ -495,14 +495,15 @@ def _walk(node: Any):
 def test_schemas_cover_the_run_spec():
     all_schemas = schemas()
     assert set(all_schemas) == set(SCHEMA_MODELS) == {"run_spec.schema.json",
-                                                      "study_spec.schema.json"}
+                                                      "study_spec.schema.json",
+                                                      "fit_spec.schema.json"}
     run = all_schemas["run_spec.schema.json"]
     assert run == RunSpec.model_json_schema()
     assert run["additionalProperties"] is False
     assert set(run["required"]) == {"dimension", "materials", "regions", "particles", "control"}
     region_shape = run["$defs"]["Region"]["properties"]["shape"]
     assert set(region_shape["discriminator"]["mapping"]) == {"cylinder", "cone", "box", "sphere",
-                                                             "ring"}
+                                                             "ring", "layer"}
     assert "yield" in run["$defs"]["ElasticPerfectlyPlastic"]["properties"]
     assert run["properties"]["regions"]["additionalProperties"] is False
     assert run["$defs"]["Probe"]["properties"]["variables"]["uniqueItems"] is True
@@ -529,7 +530,8 @@ def test_schema_uses_only_json_schema_keywords_for_bounds():
 def test_write_schemas(tmp_path):
     target = tmp_path / "out" / "schemas"
     paths = write_schemas(target)
-    assert [p.name for p in paths] == ["run_spec.schema.json", "study_spec.schema.json"]
+    assert [p.name for p in paths] == ["run_spec.schema.json", "study_spec.schema.json",
+                                       "fit_spec.schema.json"]
     for path in paths:
         text = path.read_text()
         assert text.endswith("}\n")

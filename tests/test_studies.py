@@ -8,15 +8,19 @@ import pytest
 
 import sphstudy
 from sphstudy.runner.scene import build_scene
+from sphstudy.fit import load_fit
 from sphstudy.study import load_study
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
-def _is_study(path):
-    return "study_spec.schema.json" in path.read_text().splitlines()[0]
+def _kind(path):
+    """Which spec a file is, from the schema its first line names."""
+    first = path.read_text().splitlines()[0]
+    return next((k for k in ("study", "fit") if f"{k}_spec.schema.json" in first), "run")
 
 
-SPECS = sorted(p for p in STUDIES.glob("**/*.yaml") if not _is_study(p))
-STUDY_SPECS = sorted(p for p in STUDIES.glob("**/*.yaml") if _is_study(p))
+SPECS = sorted(p for p in STUDIES.glob("**/*.yaml") if _kind(p) == "run")
+STUDY_SPECS = sorted(p for p in STUDIES.glob("**/*.yaml") if _kind(p) == "study")
+FIT_SPECS = sorted(p for p in STUDIES.glob("**/*.yaml") if _kind(p) == "fit")
 
 
 def test_there_are_studies():
@@ -36,6 +40,11 @@ def test_study_spec_builds(path):
 @pytest.mark.parametrize("path", STUDY_SPECS, ids=lambda p: p.name)
 def test_study_spec_resolves(path):
     assert len(load_study(path).unique_cases()) >= 1
+
+
+@pytest.mark.parametrize("path", FIT_SPECS, ids=lambda p: p.name)
+def test_fit_spec_passes_its_checks(path):
+    assert len(load_fit(path).points) >= 1
 
 
 @pytest.fixture(scope="module")

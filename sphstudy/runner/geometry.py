@@ -5,11 +5,20 @@ by a sequence of rotations (degrees, about x then y then z) and translations, ap
 in the order written. Membership of a world point is tested by undoing the transforms.
 All regions share one square lattice with points at ``(k + 1/2) * spacing``, so that no
 point falls on a face at a multiple of the spacing (such as y = 0 between two regions).
+A layer (a weld) has no shape of its own: it takes points of two filled regions at their
+interface (:func:`layer_points`).
 """
 
 from dataclasses import dataclass, field
+from math import ceil, floor
 
 import numpy as np
+from scipy.spatial import cKDTree
+
+#: The shape kind of a weld layer, which claims no lattice point in :func:`fill`.
+LAYER = "layer"
+#: Relative tolerance of the layer's distance bounds (lattice distances are not exact).
+LAYER_TOLERANCE = 1.0e-6
 
 
 @dataclass(frozen=True)
@@ -154,17 +163,19 @@ def fill(regions, dim, spacing, priorities):
 
     Returns ``(points, owner, conflicts)``: ``owner`` indexes ``regions``; a point
     claimed by several regions goes to the highest priority; ``conflicts`` lists the
-    pairs ``(a, b)`` of equal-priority regions that claim a common point.
+    pairs ``(a, b)`` of equal-priority regions that claim a common point. Layers claim
+    nothing here (their points come from :func:`layer_points` afterwards).
     """
-    boxes = [bounds(r, dim) for r in regions]
+    filled = [k for k, r in enumerate(regions) if r.shape.kind != LAYER]
+    boxes = [bounds(regions[k], dim) for k in filled]
     lo = np.min([b[0] for b in boxes], axis=0)
     hi = np.max([b[1] for b in boxes], axis=0)
     points = lattice(lo, hi, spacing)
     owner = np.full(len(points), -1)
     best = np.full(len(points), np.iinfo(np.int64).min)
     conflicts = set()
-    for k, region in enumerate(regions):
-        inside = contains(region, points)
+    for k in filled:
+        inside = contains(regions[k], points)
         clash = inside & (owner >= 0) & (best == priorities[k])
         for other in np.unique(owner[clash]):
             conflicts.add((int(other), k))
@@ -173,3 +184,22 @@ def fill(regions, dim, spacing, priorities):
         best[take] = priorities[k]
     keep = owner >= 0
     return points[keep], owner[keep], sorted(conflicts)
+
+
+def layer_points(points, owner, a, b, rows, spacing):
+    """The points a layer of ``rows`` lattice rows takes from regions ``a`` and ``b``.
+
+    Returns ``(take, touches)``: ``take`` masks, among the points of ``a``, those whose
+    distance to the nearest point of ``b`` is at most ``ceil(rows/2)`` spacings, and among
+    those of ``b`` the ones within ``floor(rows/2)`` spacings of ``a``, both measured on
+    ``owner`` as given, so that the layer is centred on the interface; ``touches`` says
+    whether some point of ``a`` is within one spacing of ``b`` (else the layer is empty).
+    """
+    in_a, in_b = np.nonzero(owner == a)[0], np.nonzero(owner == b)[0]
+    to_b = cKDTree(points[in_b]).query(points[in_a])[0]
+    to_a = cKDTree(points[in_a]).query(points[in_b])[0]
+    tol = (1.0 + LAYER_TOLERANCE) * spacing
+    take = np.zeros(len(points), dtype=bool)
+    take[in_a[to_b <= ceil(rows / 2) * tol]] = True
+    take[in_b[to_a <= floor(rows / 2) * tol]] = True
+    return take, bool(np.any(to_b <= tol))

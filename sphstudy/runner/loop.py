@@ -62,7 +62,8 @@ def _loop(sim, ctl, monitor, recorders, restart, progress, start, interrupts):
         sim.step(ctl.max_time)
         wall = time.perf_counter() - start
         if not sim.broken:  # a state holding NaN is not a result: keep the last good one
-            monitor.check(sim, force=at_end())
+            # a stopped run is measured once more: its extremes are the final state's
+            monitor.check(sim, force=at_end() or sim.status is not None)
             recorders.sample(sim, wall, force=sim.status is not None or at_end())
         done = sim.status is not None or at_end()
         if not done and restart.due(s.t):

@@ -209,7 +209,7 @@ class ResultFile:
                 **PARTICLE["region"].attrs(self.system),
                 "flag_values": np.arange(len(scene.region_names)),
                 "flag_meanings": " ".join(scene.region_names)}),
-            "group": (("particle",), scene.region_group[region].astype(np.int32), {
+            "group": (("particle",), scene.group.astype(np.int32), {
                 **PARTICLE["group"].attrs(self.system),
                 "flag_meanings": " ".join(scene.group_names)}),
         }

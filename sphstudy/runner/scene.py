@@ -2,7 +2,8 @@
 
 Checks that need the particles themselves live here: a region that receives no lattice
 point, two regions of equal priority claiming the same point, a spacing so fine that the
-particles would not fit in memory. Each is a :class:`SpecError` with the field path.
+particles would not fit in memory, a layer between regions that do not touch. Each is a
+:class:`SpecError` with the field path.
 """
 
 from dataclasses import dataclass
@@ -27,7 +28,7 @@ class Scene:
     numerics: Numerics
     region_names: list
     group_names: list
-    region_group: np.ndarray  # group index of each region, -1 for none
+    group: np.ndarray  # group index of each particle, -1 for none (a layer's: its source's)
     spacing: float
     coupling: PairCoupling
 
@@ -44,7 +45,8 @@ def _placed(region):
 
 def _spacing(spec, placed):
     dim = spec.dimension
-    total = sum(geometry.measure(p.shape, dim) for p in placed)
+    # a layer's points are counted in the regions it takes them from
+    total = sum(geometry.measure(p.shape, dim) for p in placed if p.shape.kind != geometry.LAYER)
     if spec.particles.spacing is not None:
         spacing = spec.particles.spacing
         if total / spacing**dim > MAX_PARTICLES:
@@ -75,6 +77,32 @@ def requested_variables(spec):
     return names
 
 
+def _lay(names, placed, layers, points, filled, spacing):
+    """The owner of every point once each layer has taken its points from the two regions
+    it lies between, all measured on the ordinary fill ``filled`` (docs/model.md section 8)."""
+    owner = filled.copy()
+    problems = []
+    for k in layers:
+        params = placed[k].shape.params
+        a, b = (names.index(n) for n in params["between"])
+        take, touches = geometry.layer_points(points, filled, a, b, params["rows"], spacing)
+        if not touches:
+            problems.append((f"regions.{names[k]}.shape.between",
+                             f"regions {names[a]!r} and {names[b]!r} do not touch (no particle "
+                             f"of one within a spacing, {spacing:.6g}, of the other), so the "
+                             "layer would be empty"))
+            continue
+        problems += [(f"regions.{names[k]}", f"overlaps layer {names[j]!r}; a lattice point "
+                      "can be in one layer only") for j in np.unique(owner[take & (owner != filled)])]
+        owner[take] = k
+    counts = np.bincount(owner, minlength=len(names))
+    problems += [(f"regions.{names[j]}", "gives every particle to a layer; make the layer "
+                  "thinner or the region thicker") for j in np.unique(filled) if counts[j] == 0]
+    if problems:
+        raise SpecError(problems)
+    return owner
+
+
 def build_scene(spec: RunSpec) -> Scene:
     """Lay particles on the shared lattice and size the state for the physics in use."""
     dim = spec.dimension
@@ -82,15 +110,18 @@ def build_scene(spec: RunSpec) -> Scene:
     regions = [spec.regions[n] for n in names]
     placed = [_placed(r) for r in regions]
     spacing = _spacing(spec, placed)
-    points, owner, conflicts = geometry.fill(placed, dim, spacing, [r.priority for r in regions])
+    points, filled, conflicts = geometry.fill(placed, dim, spacing, [r.priority for r in regions])
+    layers = [k for k, p in enumerate(placed) if p.shape.kind == geometry.LAYER]
     problems = [(f"regions.{names[b]}",
                  f"overlaps region {names[a]!r} with the same priority; give one of them a "
                  "higher `priority`") for a, b in conflicts]
-    counts = np.bincount(owner, minlength=len(names))
+    counts = np.bincount(filled, minlength=len(names))
     problems += [(f"regions.{n}", f"receives no particle at spacing {spacing:.6g}; enlarge it "
-                  "or use more particles") for n, c in zip(names, counts) if c == 0]
+                  "or use more particles")
+                 for k, (n, c) in enumerate(zip(names, counts)) if c == 0 and k not in layers]
     if problems:
         raise SpecError(problems)
+    owner = _lay(names, placed, layers, points, filled, spacing)
     if spec.particles.jitter:  # after the fill: jitter moves particles, not region membership
         rng = np.random.default_rng(spec.particles.seed)
         points = points + spec.particles.jitter * spacing * (rng.random(points.shape) - 0.5)
@@ -105,18 +136,19 @@ def build_scene(spec: RunSpec) -> Scene:
     for g, members in enumerate(spec.groups.values()):
         for member in members:
             region_group[names.index(member)] = g
+    group = region_group[filled]
     coupling = spec.coupling_table
     pair_coupling = PairCoupling(
         weights=np.array(coupling.weights) if group_names else np.ones((1, 1)),
         objects=coupling.disconnects, criterion=TENSION_CODES[coupling.tension],
-        cut_damaged=coupling.disconnect_damage)
+        cut_damaged=coupling.disconnect_damage, stress_only=coupling.weighting == "stress_only")
 
     wanted = requested_variables(spec)
     state = State.create(
         points, velocity, density, energy, density * spacing**dim, owner,
         h=np.full(len(points), spec.smoothing.h_inp * spacing),
         strength=spec.has_strength(), keep_grad="epsdot_equiv" in wanted,
-        track_plastic="eps_equiv" in wanted, group=region_group[owner],
+        track_plastic="eps_equiv" in wanted, group=group,
         ngroups=len(group_names), failure=coupling.failure == "pmin")
 
     ctl, visc, sm = spec.control, spec.viscosity, spec.smoothing
@@ -131,4 +163,4 @@ def build_scene(spec: RunSpec) -> Scene:
         min_dt=ctl.min_dt if ctl.min_dt is not None else 0.0,
         stress_epsilon=spec.artificial_stress.epsilon if spec.artificial_stress else 0.0,
         stress_n=spec.artificial_stress.n if spec.artificial_stress else 4.0)
-    return Scene(state, table, numerics, names, group_names, region_group, spacing, pair_coupling)
+    return Scene(state, table, numerics, names, group_names, group, spacing, pair_coupling)

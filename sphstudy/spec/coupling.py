@@ -20,6 +20,8 @@ __all__ = ["Coupling", "CouplingTable", "DisconnectFactor"]
 #: The tension criteria (``solver.TENSION_CODES``) and failure models.
 Tension = Literal["normal_stress", "pressure", "separation"]
 Failure = Literal["none", "pmin"]
+#: Which pair terms a weight outside [0, 1] scales (docs/model.md section 5).
+Weighting = Literal["stress_only", "every_term"]
 
 
 class DisconnectFactor(SpecModel):
@@ -84,6 +86,14 @@ class Coupling(SpecModel):
         description="Failure model: `none` (pressure cutoff only) or `pmin` (a particle "
         "reaching pmin is failed from then on).",
     )
+    weighting: Weighting = Field(
+        default="stress_only",
+        description="Which pair terms a weight w = 1 - f outside [0, 1] (a factor below 0 "
+        "or above 1) multiplies: `stress_only` (the stress force and its work; density, "
+        "strain rate, viscosity and artificial stress take w held in [0, 1]) or "
+        "`every_term` (every pair term, which runs away for large factors). Factors in "
+        "[0, 1] are the same run either way.",
+    )
 
     def table(self, groups: list[str]) -> CouplingTable:
         """The normalised coupling of a spec whose groups are ``groups`` (in order)."""
@@ -95,8 +105,10 @@ class Coupling(SpecModel):
         weights = tuple(
             tuple(1.0 if a == b else 1.0 - given.get(frozenset((a, b)), default) for b in groups)
             for a in groups)
+        outside = any(not 0.0 <= w <= 1.0 for row in weights for w in row)
         return CouplingTable(groups=tuple(groups), weights=weights, tension=self.tension,
-                             disconnect_damage=self.disconnect_damage, failure=self.failure)
+                             disconnect_damage=self.disconnect_damage, failure=self.failure,
+                             weighting=self.weighting if outside else "stress_only")
 
 
 class CouplingTable(BaseModel):
@@ -105,7 +117,8 @@ class CouplingTable(BaseModel):
 
     ``weights[a][b]`` is the weight ``w = 1 - f`` of a pair in tension between groups a
     and b (``groups`` order; 1 on the diagonal); ``welded`` is all ones, ``disconnected``
-    zero off the diagonal.
+    zero off the diagonal. ``weighting`` matters only for weights outside [0, 1]; with
+    none it is ``stress_only`` whatever the spec says, so that both spellings hash alike.
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
@@ -115,6 +128,7 @@ class CouplingTable(BaseModel):
     tension: Tension
     disconnect_damage: bool
     failure: Failure
+    weighting: Weighting
 
     @property
     def disconnects(self) -> bool:

@@ -44,6 +44,7 @@ __all__ = [
     "ElasticPerfectlyPlastic",
     "EOS",
     "History",
+    "Layer",
     "LinearUsUp",
     "Materials",
     "Output",
@@ -201,7 +202,36 @@ class Ring(SpecModel):
         return self
 
 
-Shape = Annotated[Union[Cylinder, Cone, Box, Sphere, Ring], Field(discriminator="type")]
+class Layer(SpecModel):
+    """A weld: `rows` lattice rows of the region's own material laid on the interface of two
+    touching regions (docs/model.md section 8, "Weld layers").
+
+    It claims no point of its own: after the regions are filled it takes, from the first
+    region of `between`, the points within ceil(rows/2) spacings of the second, and from
+    the second those within floor(rows/2) spacings of the first, so that it is centred on
+    the interface and the particles are those of the run without it. They take the
+    layer's region, density, velocity, energy and materials, but keep the group of the
+    region they came from: the interface between the groups stays at the weld's
+    mid-plane and each group's centre of mass is made of the same particles.
+    """
+
+    type: Literal["layer"] = Field(description="Shape type.")
+    between: Annotated[list[str], Field(min_length=2, max_length=2)] = Field(
+        description="The two (different) regions the layer lies between, neither of them a "
+        "layer; it takes ceil(rows/2) rows from the first and floor(rows/2) from the second, "
+        "and its particles stay in their groups."
+    )
+    rows: PositiveInt = Field(description="Thickness of the layer in lattice rows.")
+
+    @field_validator("between")
+    @classmethod
+    def _two_different(cls, between: list[str]) -> list[str]:
+        if between[0] == between[1]:
+            raise ValueError(f"the two regions must differ (got {between[0]!r} twice)")
+        return between
+
+
+Shape = Annotated[Union[Cylinder, Cone, Box, Sphere, Ring, Layer], Field(discriminator="type")]
 """A region's shape, selected by `type`, in its own frame (docs/model.md section 8)."""
 
 
@@ -235,7 +265,8 @@ class Transform(SpecModel):
 class Region(SpecModel):
     """A body of particles: a shape, its initial state and its materials."""
 
-    shape: Shape = Field(description="Geometry of the region, before `transforms`.")
+    shape: Shape = Field(description="Geometry of the region, before `transforms`; a `layer` "
+                         "is a weld laid on the interface of two other regions.")
     density: PositiveFloat = Field(description="Initial density (sets the particle mass).")
     velocity: Vector = Field(
         default=[0.0, 0.0, 0.0],
@@ -620,7 +651,7 @@ def _check_dimension(spec: RunSpec) -> Iterator[Problem]:
                     (*at, "shape", "lower"),
                     f"a box needs {d} components per corner in {d}D, got {len(shape.lower)}",
                 )
-        elif d < 2:
+        elif d < 2 and not isinstance(shape, Layer):
             yield (*at, "shape", "type"), f"a {shape.type} needs dimension 2; in 1D use a box"
         yield from _beyond_dimension(region.velocity, d, (*at, "velocity"))
         for index, step in enumerate(region.transforms):
@@ -636,6 +667,42 @@ def _check_dimension(spec: RunSpec) -> Iterator[Problem]:
                 )
     for index, probe in enumerate(spec.output.probes):
         yield from _beyond_dimension(probe.position, d, ("output", "probes", index, "position"))
+
+
+def _check_layers(spec: RunSpec) -> Iterator[Problem]:
+    """A layer lies between two filled regions, which place it: it has no transforms and
+    no group of its own, and no other layer takes the same pair."""
+    layers = [name for name, region in spec.regions.items() if isinstance(region.shape, Layer)]
+    pairs: dict[frozenset[str], str] = {}
+    for name in layers:
+        region = spec.regions[name]
+        at = ("regions", name)
+        if region.transforms:
+            yield (*at, "transforms"), ("a layer is placed by the regions it lies between "
+                                        "and takes no transforms")
+        for k, other in enumerate(region.shape.between):
+            if other == name:
+                yield (*at, "shape", "between", k), ("a layer cannot lie between itself and "
+                                                     "another region")
+            elif other not in spec.regions:
+                yield (*at, "shape", "between", k), _unknown("region", other, spec.regions)
+            elif other in layers:
+                yield (*at, "shape", "between", k), (
+                    f"region {other!r} is a layer itself; a layer lies between regions "
+                    "filled from their shapes")
+        pair = frozenset(region.shape.between)
+        if pair in pairs:
+            yield (*at, "shape", "between"), (
+                f"regions {sorted(pair)} already have a layer between them "
+                f"(regions.{pairs[pair]})")
+        else:
+            pairs[pair] = name
+    for group, members in spec.groups.items():
+        for index, member in enumerate(members):
+            if member in layers:
+                yield ("groups", group, index), (
+                    f"region {member!r} is a layer: its particles keep the groups of the "
+                    "regions they are taken from")
 
 
 def _output_variable_lists(spec: RunSpec) -> Iterator[tuple[Loc, list[str]]]:
@@ -736,6 +803,7 @@ _SPEC_CHECKS: tuple[Callable[[RunSpec], Iterator[Problem]], ...] = (
     _check_material_names,
     _check_groups,
     _check_dimension,
+    _check_layers,
     _check_output_variables,
     _check_coupling,
     _check_verification,

@@ -1,11 +1,12 @@
-"""Running a study's cases: one worker function and one loop, fed by a local process
-pool or a Dask cluster.
+"""Running cases: one worker function, one loop and one batch function, fed by a local
+process pool or a Dask cluster.
 
-Each unique case runs :func:`sphstudy.runner.run` in a worker process and writes its
-result through the :class:`~.store.CaseStore`; a case that raises, or whose worker dies,
-leaves a failure record instead. A later run skips every case whose result opens with a
-``status`` attribute (``force`` redoes all), so an interrupted study loses at most its
-unfinished cases.
+Each case runs :func:`sphstudy.runner.run` in a worker process and writes its result
+through the :class:`~.store.CaseStore`; a case that raises, or whose worker dies, leaves
+a failure record instead. :func:`run_batch` skips every case whose result opens with a
+``status`` attribute (``force`` redoes all), so an interrupted study or fit loses at
+most its unfinished cases. An :class:`Executor` stays open across batches, so a fit
+can send one evaluation at a time from several threads to the same workers.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import threading
 import traceback
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -97,28 +99,93 @@ def run_cases(submit: Submit, completed: AsCompleted, store: CaseStore,
         raise
 
 
-def _run_pool(workers: int | None, store: CaseStore, jobs: dict[str, str],
-              finished: Finished) -> None:
-    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
-    # Spawned workers start a fresh interpreter, so numba reads NUMBA_NUM_THREADS at import.
-    previous = _set_numba_threads("1") if workers > 1 else os.environ.get("NUMBA_NUM_THREADS")
-    try:
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            run_cases(lambda key, fn, *args: pool.submit(fn, *args), as_completed,
-                      store, jobs, finished)
-    finally:
-        _set_numba_threads(previous)
+class Executor:
+    """Where cases run: a local pool of `workers` processes (default ``os.cpu_count()``;
+    each gets ``NUMBA_NUM_THREADS=1`` when there is more than one) or the Dask cluster
+    at `scheduler`. Opened at the first batch that has cases to run, with at most `size`
+    workers (default: that batch's cases), and closed when its ``with`` block ends;
+    batches may come from several threads at once. HDF5 is not thread-safe, so every
+    thread reading case files holds :attr:`reading` meanwhile."""
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None,
+                 size: int | None = None):
+        self.workers, self.scheduler, self.size = workers, scheduler, size
+        self.submit: Submit | None = None
+        self.completed: AsCompleted | None = None
+        self.reading = threading.RLock()
+        self._lock = threading.Lock()
+        self._close: Callable[[], None] | None = None
+
+    def open(self, jobs: int) -> None:
+        """Start the pool or connect to the cluster, once; `jobs` sizes a pool without `size`."""
+        with self._lock:
+            if self.submit is not None:
+                return
+            if self.scheduler:
+                from distributed import Client, as_completed as dask_completed
+
+                client = Client(self.scheduler)
+                self.submit = lambda key, fn, *args: client.submit(
+                    fn, *args, key=f"sphstudy-case-{key}", pure=False)
+                self.completed, self._close = dask_completed, client.close
+                return
+            workers = max(1, min(self.workers or os.cpu_count() or 1, self.size or jobs))
+            # Spawned workers start a fresh interpreter, so numba reads NUMBA_NUM_THREADS
+            # at import; workers are spawned as cases are submitted, so it stays set.
+            previous = (_set_numba_threads("1") if workers > 1
+                        else os.environ.get("NUMBA_NUM_THREADS"))
+            pool = ProcessPoolExecutor(max_workers=workers,
+                                       mp_context=multiprocessing.get_context("spawn"))
+
+            def close() -> None:
+                try:
+                    pool.shutdown(cancel_futures=True)
+                finally:
+                    _set_numba_threads(previous)
+
+            self.submit = lambda key, fn, *args: pool.submit(fn, *args)
+            self.completed, self._close = as_completed, close
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._close is not None:
+            self._close()
 
 
-def _run_dask(address: str, store: CaseStore, jobs: dict[str, str],
-              finished: Finished) -> None:
-    from distributed import Client, as_completed as dask_completed
+def run_batch(executor: Executor, store: CaseStore, jobs: dict[str, str], *,
+              force: bool = False,
+              finished: Callable[[str, dict[str, Any], bool], None] | None = None,
+              ) -> dict[str, dict[str, Any]]:
+    """Run each ``key: spec JSON`` of `jobs` into `store` on `executor`, skipping those
+    with a finished result (none with `force`); return every key's result, in `jobs`
+    order (a skipped case's is its stored summary). `finished(key, result, ran)` is
+    called for each case, the skipped ones first (``ran`` False)."""
+    store.create()
+    results: dict[str, dict[str, Any]] = {}
+    todo: dict[str, str] = {}
+    for key, spec_data in jobs.items():
+        with executor.reading:
+            status = None if force else store.read_status(key)
+        if status is None:
+            if force:
+                store.clear(key)
+            todo[key] = spec_data
+        else:
+            results[key] = status
+            if finished:
+                finished(key, status, False)
 
-    with Client(address) as client:
-        run_cases(lambda key, fn, *args: client.submit(fn, *args, key=f"sphstudy-case-{key}",
-                                                       pure=False),
-                  dask_completed, store, jobs, finished)
+    def ran(key: str, result: dict[str, Any]) -> None:
+        results[key] = result
+        if finished:
+            finished(key, result, True)
+
+    if todo:
+        executor.open(len(todo))
+        run_cases(executor.submit, executor.completed, store, todo, ran)
+    return {key: results[key] for key in jobs}
 
 
 def _set_numba_threads(value: str | None) -> str | None:
@@ -165,44 +232,25 @@ def run_study(
     result)` is called as each case finishes (skipped ones first).
     """
     store = CaseStore(directory)
-    store.create()
     unique = study.unique()
+    firsts = study.unique_cases()
     outcome = StudyOutcome()
-    todo: list[str] = []
-    total = len(unique)
     done = 0
-    for key in unique:
-        status = None if force else store.read_status(key)
-        if status is not None:
-            outcome.skipped += 1
-            outcome.results[key] = status
-            done += 1
-            if progress:
-                progress(done, total, key, status)
-        else:
-            if force:
-                store.clear(key)
-            todo.append(key)
 
-    def finished(key: str, result: dict[str, Any]) -> None:
+    def finished(key: str, result: dict[str, Any], ran: bool) -> None:
         nonlocal done
         done += 1
-        outcome.ran += 1
-        outcome.results[key] = result
+        outcome.ran += ran
+        outcome.skipped += not ran
         if progress:
-            progress(done, total, key, result)
+            progress(done, len(unique), key, result)
 
-    if todo:
-        firsts = study.unique_cases()
-        jobs = {key: json.dumps(firsts[key].data) for key in todo}
-        if scheduler:
-            _run_dask(scheduler, store, jobs, finished)
-        else:
-            _run_pool(workers, store, jobs, finished)
+    jobs = {key: json.dumps(firsts[key].data) for key in unique}
+    with Executor(workers, scheduler) as executor:
+        outcome.results = run_batch(executor, store, jobs, force=force, finished=finished)
     for result in outcome.results.values():
         outcome.failed += result["status"] == "failed"
         outcome.unstable += result["status"] == "unstable"
-    outcome.results = {key: outcome.results[key] for key in unique}
     if collect:
         outcome.dataset = write_study_dataset(study, directory, command=command)
     return outcome

@@ -5,8 +5,11 @@ collapse (``Simulation._check``, every step). This module adds, between steps:
 
 * ``eos_singularity`` -- the EOS had to hold eta below the Hugoniot singularity
   ``s eta = 1`` (every step; docs/model.md section 3);
-* ``energy`` -- ``|E(t) - E(0)|`` over the largest ``KE + |IE|`` seen so far (the energy
-  in play: a body released from rest starts with none) above ``control.energy_tolerance``;
+* ``energy`` -- ``|E(t) - E(0)|`` over the largest ``KE + |IE|`` seen at the earlier
+  checks (the energy in play: a body released from rest starts with none) above
+  ``control.energy_tolerance``. The earlier checks, not this one: a runaway's own
+  energy would otherwise dilute its error (a 150-fold kinetic energy jump read 0.0116
+  for a total energy 3.8 times the initial one);
 * ``clumping`` -- more than ``control.clump_fraction`` of the particles have a neighbour
   nearer than ``control.min_distance`` local spacings (``(m / rho)^(1/dim)``): the mark
   of the pairing and tensile instabilities. A fraction, not the single closest pair,
@@ -67,8 +70,9 @@ class StabilityMonitor:
         if not (force or s.step % self.every == 0):
             return
         ke, ie = _energies(s)
+        scale = self.scale if self.scale > 0.0 else ke + abs(ie)
+        error = abs(ke + ie - self.energy0) / scale if scale > 0.0 else 0.0
         self.scale = max(self.scale, ke + abs(ie))
-        error = abs(ke + ie - self.energy0) / self.scale if self.scale > 0.0 else 0.0
         self.max_energy_error = max(self.max_energy_error, error)
         if error > self.energy_tolerance:
             sim.stop("energy", f"energy error {error:.3g} > tolerance {self.energy_tolerance:g}")

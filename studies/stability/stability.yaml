@@ -9,6 +9,9 @@
 #   hugoniot       1D double shock driven toward s eta = 1
 #   rings_*        colliding rubber rings without and with artificial stress (eps 0.3, n 4)
 #   pairing_*      40 neighbours, jittered compressed block released: cubic spline vs Wendland C2
+#   copper_*       copper blocks colliding under a copper cone of another group at factors
+#                  above 1: stress_only weighting (the default), every_term, the separation
+#                  criterion and summation density (docs/choices.md, "Weights outside [0, 1]")
 title: stability of SPH with strength on stiff and extreme cases
 cases:
   - {name: seed_f-1, base: ../seed_scene.yaml, set: {coupling.mode: partial, coupling.factor: -1.0}}
@@ -28,3 +31,9 @@ cases:
   - {name: rings_artificial_stress, base: rings.yaml}
   - {name: pairing_cubic, base: pairing.yaml}
   - {name: pairing_wendland, base: pairing.yaml, set: {kernel: wendland_c2}}
+  - {name: copper_f2, base: copper_blocks.yaml, set: {coupling.factor: 2.0}}
+  - {name: copper_f5, base: copper_blocks.yaml, set: {coupling.factor: 5.0}}
+  - {name: copper_f5_every_term, base: copper_blocks.yaml, set: {coupling.factor: 5.0, coupling.weighting: every_term}}
+  - {name: copper_f5_separation, base: copper_blocks.yaml, set: {coupling.factor: 5.0, coupling.tension: separation}}
+  - {name: copper_f2_sum_mW, base: copper_blocks.yaml, set: {coupling.factor: 2.0, density_method: sum_mW}}
+  - {name: copper_f2_sum_mW_every_term, base: copper_blocks.yaml, set: {coupling.factor: 2.0, density_method: sum_mW, coupling.weighting: every_term}}
