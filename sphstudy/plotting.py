@@ -45,7 +45,18 @@ _SNAPSHOT_COORDS = {"position", "velocity"}
 # --------------------------------------------------------------------------- helpers
 
 
-def _new_figure(**kwargs: Any) -> Figure:
+def save_figures(directory: str | Path, figures: Sequence[tuple[str, Figure | None]]) -> list[Path]:
+    """Write each named figure that is not None to ``directory/<name>.png``; the paths."""
+    written = []
+    for name, fig in figures:
+        if fig is not None:
+            path = Path(directory) / f"{name}.png"
+            fig.savefig(path, dpi=120)
+            written.append(path)
+    return written
+
+
+def new_figure(**kwargs: Any) -> Figure:
     fig = Figure(layout="constrained", **kwargs)
     FigureCanvasAgg(fig)
     return fig
@@ -83,7 +94,7 @@ def _fmt_number(value: float) -> str:
     return f"{value:.{decimals}f}"
 
 
-def _time_scale(units: str) -> tuple[float, str]:
+def time_scale(units: str) -> tuple[float, str]:
     """(factor, label) to show times in microseconds when they are in seconds."""
     if units.strip() == "s":
         return 1e6, "us"
@@ -91,7 +102,7 @@ def _time_scale(units: str) -> tuple[float, str]:
 
 
 def _time_label(t: float, units: str) -> str:
-    factor, label = _time_scale(units)
+    factor, label = time_scale(units)
     text = f"t = {_fmt_number(t * factor)}"
     return f"{text} {label}" if label else text
 
@@ -101,7 +112,7 @@ def _units_text(var: xr.DataArray) -> str:
     return "" if units in ("", "1") else units
 
 
-def _label(var: xr.DataArray, name: str, width: int = 40) -> str:
+def axis_label(var: xr.DataArray, name: str, width: int = 40) -> str:
     """`long_name (units)`, wrapped to `width` characters."""
     text = str(var.attrs.get("long_name", "") or name)
     units = _units_text(var)
@@ -293,7 +304,7 @@ def plot_snapshots(tree: Any, color: str = "region", times: Sequence[float] | fl
             long_name = str(shown.attrs.get("long_name", "") or color)
             shown = shown.copy()
             shown.attrs["long_name"] = f"{long_name}, {comp_label}"
-        cbar_label = _label(shown, color, 48)
+        cbar_label = axis_label(shown, color, 48)
 
     # Extent and layout.
     spacing = _spacing(tree, pos[0])
@@ -314,7 +325,7 @@ def plot_snapshots(tree: Any, color: str = "region", times: Sequence[float] | fl
     if ndim >= 2:
         panel_h = min(panel_h, (panel_w - 0.35) / aspect + 0.7)
     extra_w = 1.6 if (categorical or values is not None) else 0.3
-    fig = _new_figure(figsize=(cols * panel_w + extra_w + 0.8, rows * panel_h + 1.0), dpi=150)
+    fig = new_figure(figsize=(cols * panel_w + extra_w + 0.8, rows * panel_h + 1.0), dpi=150)
     axes = fig.subplots(rows, cols, squeeze=False, sharex=True, sharey=ndim >= 2)
     for ax in axes.flat[n:]:
         ax.set_visible(False)
@@ -426,9 +437,9 @@ def plot_history(tree: Any, variables: Sequence[str] | str = DEFAULT_HISTORY) ->
             panels.append([name])
 
     time = hist["time"]
-    factor, tlabel = _time_scale(str(time.attrs.get("units", "") or ""))
+    factor, tlabel = time_scale(str(time.attrs.get("units", "") or ""))
     t = np.asarray(time.values, dtype=float) * factor
-    fig = _new_figure(figsize=(9.0, 1.0 + 2.6 * len(panels)), dpi=150)
+    fig = new_figure(figsize=(9.0, 1.0 + 2.6 * len(panels)), dpi=150)
     axes = fig.subplots(len(panels), 1, squeeze=False, sharex=True)[:, 0]
     styles = ["-", "--", ":", "-."]
     scalar_colours = iter(_PALETTE)
@@ -439,7 +450,7 @@ def plot_history(tree: Any, variables: Sequence[str] | str = DEFAULT_HISTORY) ->
             units = _units_text(hist[names[0]])
             ylabel = _common_word(long_names) + (f" ({units})" if units else "")
         else:
-            ylabel = _label(hist[names[0]], names[0], 34)
+            ylabel = axis_label(hist[names[0]], names[0], 34)
         for name in names:
             var = hist[name].transpose("time", ...)
             extra = [d for d in var.dims if d != "time"]

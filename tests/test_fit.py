@@ -15,6 +15,7 @@ from typer.testing import CliRunner
 
 from sphstudy.cli import app
 from sphstudy.fit import load_fit, open_fit, parse_fit, run_fit
+from sphstudy.fit.load import FitParameter
 from sphstudy.fit.quantities import UnitsError, conversion_factor
 from sphstudy.spec.errors import SpecError
 from sphstudy.study import CaseStore
@@ -333,3 +334,12 @@ def test_a_netcdf_reference_takes_its_units_attributes(tmp_path):
     np.testing.assert_allclose(series.t, [1e-7, 4e-7, 7e-7, 1e-6])
     np.testing.assert_allclose(series.y, [0.0, 1e9, 2e9, 1e9])
     assert fit.window == pytest.approx((1e-7, 1e-6))
+
+
+def test_grid_values_are_the_round_numbers_the_bounds_make():
+    """u = 1/3 of [-1, 2] is factor 0 exactly (not -1.1e-16, which would be another run,
+    with w just above 1), and u = 2/3 is factor 1."""
+    p = FitParameter("coupling.factor", -1.0, 2.0)
+    assert [p.value(k / 6) for k in range(7)] == [-1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 2.0]
+    assert str(p.value(1 / 3)) == "0.0"  # not -0.0
+    assert p.value(0.123456789) == pytest.approx(-1.0 + 3 * 0.123456789, abs=1e-11)

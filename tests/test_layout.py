@@ -72,7 +72,7 @@ def test_no_import_cycles():
 
 @pytest.mark.parametrize("module", ["sphstudy.study.report", "sphstudy.plotting",
                                     "sphstudy.study.collect", "sphstudy.spec",
-                                    "sphstudy.variables"])
+                                    "sphstudy.variables", "sphstudy.fit"])
 def test_reading_specs_results_and_reports_never_loads_numba(module):
     code = f"import sys, {module}; sys.exit('numba' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0

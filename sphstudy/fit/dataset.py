@@ -18,7 +18,7 @@ import xarray as xr
 
 from .. import __version__
 from ..io.atomic import write_with
-from ..study.collect import _coord_values
+from ..study.collect import coord_values
 from ..units import unit
 from .objective import UNCERTAINTY_NOTE
 from .search import PENALTY
@@ -72,7 +72,7 @@ def fit_dataset(outcome: FitOutcome, command: list[str] | None = None) -> xr.Dat
     }
     for d in fit.dims:
         for f in d.fields:
-            coords[d.coords[f]] = xr.Variable((d.name,), _coord_values(d.values[f]),
+            coords[d.coords[f]] = xr.Variable((d.name,), coord_values(d.values[f]),
                                               {"long_name": f"reference axis: run-spec field {f}",
                                                "field": f})
     scaled = {"units": "1"} if obj.scale == "relative" else {"units": vunits}

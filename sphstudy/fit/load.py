@@ -12,17 +12,16 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pydantic
 
 from ..spec import RunSpec, SpecError
-from ..spec.errors import from_validation_error
-from ..spec.loading import load_yaml, parse_spec, read_text
-from ..study.expand import (Dimension, _check_field_path, _load_base, _set, _split, case_key,
+from ..spec.loading import load_yaml, parse_spec, read_text, validate_mapping
+from ..study.expand import (Dimension, field_path_problem, load_base, set_field, split_path, case_key,
                             expand_study)
 from ..study.spec import StudySpec
 from .quantities import UnitsError, conversion_factor
@@ -45,8 +44,11 @@ class FitParameter:
     hi: float
 
     def value(self, u: float) -> float:
-        """The field's value at `u` (exactly lo at 0 and hi at 1)."""
-        return float(self.lo * (1.0 - u) + self.hi * u)
+        """The field's value at `u`, rounded to 1e-12 of the bounds' width: exactly lo at
+        0, hi at 1 and a round grid value (factor 0, not -1.1e-16, a different run) where
+        the bounds make one."""
+        digits = 12 - math.floor(math.log10(self.width))
+        return round(self.lo + (self.hi - self.lo) * u, digits) + 0.0  # + 0.0: no -0.0
 
     @property
     def width(self) -> float:
@@ -96,12 +98,12 @@ def _with_values(base: dict[str, Any], parameters: list[FitParameter],
                  values: tuple[float, ...]) -> dict[str, Any]:
     data = copy.deepcopy(base)
     for p, v in zip(parameters, values):
-        _set(data, p.field, float(v))
+        set_field(data, p.field, float(v))
     return data
 
 
 def _get(data: Any, path: str) -> Any:
-    for part in _split(path):
+    for part in split_path(path):
         if isinstance(data, dict):
             data = data.get(part)
         elif isinstance(data, list) and isinstance(part, int) and -len(data) <= part < len(data):
@@ -114,7 +116,7 @@ def _get(data: Any, path: str) -> Any:
 def _check_parameters(base: dict[str, Any], parameters: list[FitParameter]) -> list:
     problems = []
     for i, p in enumerate(parameters):
-        reason = _check_field_path(p.field, base)
+        reason = field_path_problem(p.field, base)
         current = None if reason else _get(base, p.field)
         if current is not None and (isinstance(current, bool)
                                     or not isinstance(current, (int, float))):
@@ -151,7 +153,7 @@ def _under_reference(path: str) -> str:
 def _run_spec(ref: str | dict[str, Any], base_dir: Path, source: str | None,
               loc: str) -> tuple[dict[str, Any], RunSpec]:
     """A run-spec mapping (a file's, or given inline) and its spec; problems under `loc`."""
-    data = _load_base(ref, base_dir, source, loc)
+    data = load_base(ref, base_dir, source, loc)
     try:
         return data, parse_spec(data)
     except SpecError as exc:  # an inline mapping: its paths are under `loc`
@@ -229,13 +231,7 @@ def _check_window(spec: FitSpec, model_end: float, reference: tuple[float, float
 def parse_fit(data: Any, source: str | None = None, base_dir: str | Path | None = None) -> Fit:
     """Validate already-parsed fit data and everything it names; `base_dir` resolves the
     paths in it. A `SpecError` lists every problem."""
-    if not isinstance(data, dict):
-        what = "the file is empty" if data is None else f"got a {type(data).__name__}"
-        raise SpecError([("", f"expected a mapping of fit fields at top level; {what}")], source)
-    try:
-        spec = FitSpec.model_validate(data)
-    except pydantic.ValidationError as exc:
-        raise from_validation_error(exc, source, data) from None
+    spec = validate_mapping(FitSpec, data, source, "fit")
     base_dir = Path(base_dir or ".")
     base, base_spec = _run_spec(spec.base, base_dir, source, "base")
     parameters = [FitParameter(p.field, *p.bounds) for p in spec.parameters]

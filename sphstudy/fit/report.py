@@ -21,7 +21,7 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from ..io.atomic import write_text
-from ..plotting import _label, _new_figure, _time_scale
+from ..plotting import axis_label, new_figure, save_figures, time_scale
 
 __all__ = ["plot_best_fit", "plot_calibration", "plot_objective", "write_report"]
 
@@ -50,7 +50,7 @@ def _panels(n: int) -> tuple[Figure, list[Any]]:
     n = min(n, MAX_PANELS)
     cols = min(n, 3)
     rows = -(-n // cols)
-    fig = _new_figure(figsize=(4.2 * cols, 3.4 * rows))
+    fig = new_figure(figsize=(4.2 * cols, 3.4 * rows))
     axes = np.atleast_1d(fig.subplots(rows, cols)).ravel()
     for ax in axes[n:]:
         ax.set_visible(False)
@@ -63,7 +63,7 @@ def plot_objective(ds: xr.Dataset) -> Figure:
     fields = [str(p) for p in ds["parameter"].values]
     values = ds["value"].values
     if len(fields) == 1:
-        fig = _new_figure(figsize=(6.4, 4.2))
+        fig = new_figure(figsize=(6.4, 4.2))
         ax = fig.subplots()
         order = np.argsort(values[:, 0])
         for k, (label, sel) in enumerate(fits):
@@ -76,7 +76,7 @@ def plot_objective(ds: xr.Dataset) -> Figure:
         if np.nanmin(ds["objective"].values) > 0:
             ax.set_yscale("log")
         ax.set_xlabel(fields[0])
-        ax.set_ylabel(_label(ds["objective"], "objective"))
+        ax.set_ylabel(axis_label(ds["objective"], "objective"))
         if any(label for label, _ in fits):
             ax.legend(fontsize=7)
         return fig
@@ -98,7 +98,7 @@ def plot_best_fit(ds: xr.Dataset) -> Figure:
     """The reference and the best fit against time, one panel per fit."""
     fits = _fits(ds)
     fig, axes = _panels(len(fits))
-    factor, tlabel = _time_scale(str(ds["sample_time"].attrs.get("units", "s")))
+    factor, tlabel = time_scale(str(ds["sample_time"].attrs.get("units", "s")))
     for ax, (label, sel) in zip(axes, fits):
         t = sel["sample_time"].values * factor
         inside = sel["in_window"].values.astype(bool)
@@ -108,7 +108,7 @@ def plot_best_fit(ds: xr.Dataset) -> Figure:
             ax.axvspan(np.nanmin(t[inside]), np.nanmax(t[inside]), color="C0", alpha=0.08,
                        label="window")
         ax.set_xlabel(f"time ({tlabel})")
-        ax.set_ylabel(_label(ds["reference"], "reference"), fontsize=7)
+        ax.set_ylabel(axis_label(ds["reference"], "reference"), fontsize=7)
         ax.set_title(label or "best fit", fontsize=8)
         ax.legend(fontsize=7)
     return fig
@@ -124,7 +124,7 @@ def plot_calibration(ds: xr.Dataset) -> Figure | None:
     coord = next((c for c in ds.coords if ds[c].dims == (first,)), first)
     x = ds[coord].values
     fields = [str(p) for p in ds["parameter"].values]
-    fig = _new_figure(figsize=(5.6, 2.8 * (len(fields) + 1)))
+    fig = new_figure(figsize=(5.6, 2.8 * (len(fields) + 1)))
     axes = fig.subplots(len(fields) + 1, 1, sharex=True)
     others = list(np.ndindex(*[ds.sizes[d] for d in rest]))
     for index in others:
@@ -135,7 +135,7 @@ def plot_calibration(ds: xr.Dataset) -> Figure | None:
                              fmt="o-", ms=4, capsize=3, label=label)
             axes[k].set_ylabel(f"best {f}", fontsize=8)
         axes[-1].plot(x, sel["objective_at_optimum"].values, "s-", ms=4, label=label)
-    axes[-1].set_ylabel(_label(ds["objective_at_optimum"], "misfit"), fontsize=8)
+    axes[-1].set_ylabel(axis_label(ds["objective_at_optimum"], "misfit"), fontsize=8)
     axes[-1].set_xlabel(f"reference {ds[coord].attrs.get('field', coord)}")
     if rest:
         axes[0].legend(fontsize=7)
@@ -193,14 +193,9 @@ def _markdown(ds: xr.Dataset, figures: list[Path]) -> str:
 def write_report(ds: xr.Dataset, directory: str | Path) -> list[Path]:
     """Write the figures (PNG) and ``report.md`` into `directory`; return their paths."""
     directory = Path(directory)
-    figures = []
-    for name, fig in (("objective_vs_parameter", plot_objective(ds)),
-                      ("best_fit_vs_reference", plot_best_fit(ds)),
-                      ("calibration", plot_calibration(ds))):
-        if fig is not None:
-            path = directory / f"{name}.png"
-            fig.savefig(path, dpi=120)
-            figures.append(path)
+    figures = save_figures(directory, [("objective_vs_parameter", plot_objective(ds)),
+                                       ("best_fit_vs_reference", plot_best_fit(ds)),
+                                       ("calibration", plot_calibration(ds))])
     report = directory / "report.md"
     write_text(report, _markdown(ds, figures))
     return [report, *figures]

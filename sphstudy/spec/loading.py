@@ -18,13 +18,15 @@ from __future__ import annotations
 import re
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import pydantic
 import yaml
 
 from .errors import SpecError, from_validation_error
 from .models import RunSpec
+
+M = TypeVar("M", bound=pydantic.BaseModel)
 
 __all__ = ["SpecDumper", "SpecLoader", "dump_spec", "load_spec", "load_yaml", "parse_spec"]
 
@@ -146,15 +148,22 @@ def load_spec(path: str | Path) -> RunSpec:
     return parse_spec(load_yaml(text, source), source)
 
 
-def parse_spec(data: Any, source: str | None = None) -> RunSpec:
-    """Validate already-parsed spec data (a mapping); `source` names it in errors."""
+def validate_mapping(model: type[M], data: Any, source: str | None, kind: str) -> M:
+    """`data` (parsed YAML) validated as a `model`, the `kind` of file it is (``spec``,
+    ``study``, ``fit``); a `SpecError` with field paths, `source` naming the file."""
     if not isinstance(data, dict):
         what = "the file is empty" if data is None else f"got {_kind(data)}"
-        raise SpecError([("", f"expected a mapping of spec fields at top level; {what}")], source)
+        raise SpecError([("", f"expected a mapping of {kind} fields at top level; {what}")],
+                        source)
     try:
-        return RunSpec.model_validate(data)
+        return model.model_validate(data)
     except pydantic.ValidationError as exc:
         raise from_validation_error(exc, source, data) from None
+
+
+def parse_spec(data: Any, source: str | None = None) -> RunSpec:
+    """Validate already-parsed spec data (a mapping); `source` names it in errors."""
+    return validate_mapping(RunSpec, data, source, "spec")
 
 
 def dump_spec(spec: RunSpec) -> str:

@@ -47,7 +47,7 @@ def _attrs(var: xr.DataArray | xr.Variable) -> dict[str, Any]:
     return {k: var.attrs[k] for k in _KEPT_ATTRS if k in var.attrs}
 
 
-def _coord_values(values: list[Any]) -> np.ndarray:
+def coord_values(values: list[Any]) -> np.ndarray:
     if all(isinstance(v, str) for v in values):
         return np.array(values, dtype=str)
     if all(isinstance(v, bool) for v in values):
@@ -135,7 +135,7 @@ def collect_study(study: Study, directory: str | Path, command: list[str] | None
     coords: dict[str, Any] = {}
     for d in study.dims:
         for f in d.fields:
-            coords[d.coords[f]] = xr.Variable((d.name,), _coord_values(d.values[f]),
+            coords[d.coords[f]] = xr.Variable((d.name,), coord_values(d.values[f]),
                                               {"long_name": f"swept run-spec field {f}",
                                                "field": f})
     time_attrs = next((c["time_attrs"] for c in loaded.values()), {})

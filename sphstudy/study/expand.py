@@ -16,12 +16,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Union, get_args, get_origin
 
-import pydantic
 from pydantic import BaseModel
 
 from ..spec import RunSpec, SpecError
-from ..spec.errors import from_validation_error
-from ..spec.loading import load_yaml, parse_spec, read_text
+from ..spec.loading import load_yaml, parse_spec, read_text, validate_mapping
 from .spec import StudySpec
 
 #: Longest list of problems printed for failing cases (the rest are counted).
@@ -97,7 +95,8 @@ def case_key(spec: RunSpec) -> str:
     return hashlib.sha256(spec.canonical_json().encode()).hexdigest()[:16]
 
 
-def _split(path: str) -> list[str | int]:
+def split_path(path: str) -> list[str | int]:
+    """The parts of a dotted field path, list indexes as integers."""
     return [int(p) if p.lstrip("-").isdigit() else p for p in path.split(".")]
 
 
@@ -111,9 +110,9 @@ def _unwrap(annotation: Any) -> list[Any]:
     return [annotation]
 
 
-def _check_field_path(path: str, base: dict[str, Any]) -> str | None:
+def field_path_problem(path: str, base: dict[str, Any]) -> str | None:
     """Why `path` is not a field of a run spec (None when it is one)."""
-    parts = _split(path)
+    parts = split_path(path)
     if any(p == "" for p in parts):
         return "is not a dotted field path"
     types: list[Any] = [RunSpec]
@@ -161,8 +160,10 @@ def _check_field_path(path: str, base: dict[str, Any]) -> str | None:
     return None
 
 
-def _set(data: dict[str, Any], path: str, value: Any) -> None:
-    *parents, last = _split(path)
+def set_field(data: dict[str, Any], path: str, value: Any) -> None:
+    """Set `value` (a copy) at the dotted `path` of a run-spec mapping, making the
+    mappings on the way."""
+    *parents, last = split_path(path)
     node: Any = data
     for part in parents:
         if isinstance(node, dict):
@@ -213,12 +214,12 @@ def expand_study(spec: StudySpec, base: dict[str, Any] | None, source: str | Non
     bases = case_bases or [base]
     for i, entry in enumerate(spec.cases):
         for f in entry.set:
-            reason = _check_field_path(f, case_bases[i])
+            reason = field_path_problem(f, case_bases[i])
             if reason:
                 problems.append((f"cases.{i}.set", f"{f}: {reason}"))
     seen_fields: dict[str, int] = {}
     for i, axis in enumerate(spec.axes):
-        reason = next(filter(None, (_check_field_path(axis.field, b) for b in bases)), None)
+        reason = next(filter(None, (field_path_problem(axis.field, b) for b in bases)), None)
         if reason:
             problems.append((f"axes.{i}.field", f"{axis.field}: {reason}"))
         if axis.field in seen_fields:
@@ -253,12 +254,12 @@ def expand_study(spec: StudySpec, base: dict[str, Any] | None, source: str | Non
             entry = spec.cases[index[0]]
             data = copy.deepcopy(case_bases[index[0]])
             for f, v in entry.set.items():
-                _set(data, f, v)
+                set_field(data, f, v)
         else:
             data = copy.deepcopy(base)
         for f, v in values.items():
             if f != "case":
-                _set(data, f, v)
+                set_field(data, f, v)
         label = ", ".join(f"{f}={_short(v)}" for f, v in values.items())
         try:
             run_spec = parse_spec(data)
@@ -276,7 +277,7 @@ def expand_study(spec: StudySpec, base: dict[str, Any] | None, source: str | Non
     return Study(spec, source, base, dims, cases)
 
 
-def _load_base(ref: str | dict[str, Any], base_dir: str | Path | None, source: str | None,
+def load_base(ref: str | dict[str, Any], base_dir: str | Path | None, source: str | None,
                loc: str) -> dict[str, Any]:
     """A base run-spec mapping from a path (relative to `base_dir`) or a mapping, checked
     to be a valid spec itself (its own errors name its own file)."""
@@ -296,14 +297,8 @@ def _load_base(ref: str | dict[str, Any], base_dir: str | Path | None, source: s
 
 def parse_study(data: Any, source: str | None = None, base_dir: str | Path | None = None) -> Study:
     """Validate and expand already-parsed study data; `base_dir` resolves base paths."""
-    if not isinstance(data, dict):
-        what = "the file is empty" if data is None else f"got a {type(data).__name__}"
-        raise SpecError([("", f"expected a mapping of study fields at top level; {what}")], source)
-    try:
-        spec = StudySpec.model_validate(data)
-    except pydantic.ValidationError as exc:
-        raise from_validation_error(exc, source, data) from None
-    base = None if spec.base is None else _load_base(spec.base, base_dir, source, "base")
+    spec = validate_mapping(StudySpec, data, source, "study")
+    base = None if spec.base is None else load_base(spec.base, base_dir, source, "base")
     loaded: dict[str, dict[str, Any]] = {}  # cases sharing a base file read it once
     case_bases = []
     for i, entry in enumerate(spec.cases):
@@ -311,10 +306,10 @@ def parse_study(data: Any, source: str | None = None, base_dir: str | Path | Non
             case_bases.append(copy.deepcopy(base))
         elif isinstance(entry.base, str):
             if entry.base not in loaded:
-                loaded[entry.base] = _load_base(entry.base, base_dir, source, f"cases.{i}.base")
+                loaded[entry.base] = load_base(entry.base, base_dir, source, f"cases.{i}.base")
             case_bases.append(copy.deepcopy(loaded[entry.base]))
         else:
-            case_bases.append(_load_base(entry.base, base_dir, source, f"cases.{i}.base"))
+            case_bases.append(load_base(entry.base, base_dir, source, f"cases.{i}.base"))
     return expand_study(spec, base, source, case_bases)
 
 

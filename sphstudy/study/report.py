@@ -27,6 +27,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from rich.table import Table
 
+from ..plotting import save_figures
 from ..verify.convergence import convergence_lines
 from ..verify.stability import CRITERIA
 
@@ -241,23 +242,12 @@ def plot_stability_map(ds: xr.Dataset) -> Figure | None:
 
 def write_report(ds: xr.Dataset, directory: str | Path) -> list[Path]:
     """Write every figure that applies (PNG) into `directory`; return their paths."""
-    directory = Path(directory)
-    written = []
-    for name, fig in (("metrics_vs_factor", plot_metrics(ds)),
-                      ("error_vs_time", plot_error_vs_time(ds)),
-                      ("stability_map", plot_stability_map(ds))):
-        if fig is not None:
-            path = directory / f"{name}.png"
-            fig.savefig(path, dpi=120)
-            written.append(path)
     probes = [n for n in ds.data_vars if n.startswith("probe_")]
-    for name in (*CURVES, *probes):
-        fig = plot_curves(ds, name)
-        if fig is not None:
-            path = directory / f"{name}_vs_time.png"
-            fig.savefig(path, dpi=120)
-            written.append(path)
-    return written
+    return save_figures(directory, [("metrics_vs_factor", plot_metrics(ds)),
+                                    ("error_vs_time", plot_error_vs_time(ds)),
+                                    ("stability_map", plot_stability_map(ds)),
+                                    *((f"{name}_vs_time", plot_curves(ds, name))
+                                      for name in (*CURVES, *probes))])
 
 
 def study_axes(ds: xr.Dataset) -> list[dict[str, Any]]:
