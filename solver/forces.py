@@ -9,7 +9,8 @@ momentum and energy to round-off.
 
 Every pair term is multiplied by the pair weight ``w_ij`` of ``coupling.py`` (through
 ``m_j w_ij``); with ``stress_only`` a weight outside [0, 1] multiplies only the stress
-force and its work, and the other terms take it held in [0, 1] (docs/model.md section 5). Vectors and tensors are held in scalars, so the loop allocates nothing.
+force and its work, and the other terms take it held in [0, 1] (docs/model.md section
+5). Vectors and tensors are held in scalars, so the loop allocates nothing.
 Physics a scene does not use arrives as ``None`` and is compiled out (docs/choices.md,
 "Neighbour search and memory locality").
 """

@@ -1,5 +1,8 @@
-"""Results unchanged: every run in studies/ against fingerprints recorded before the
-restructuring of the package (``regression_cases.py``), exactly."""
+"""Results unchanged: every run in studies/ against its recorded fingerprint
+(``regression_cases.py``), exactly. Recorded before the restructuring of the package;
+re-recorded for issue 12, where only the runs at factors outside [0, 1] changed their
+physics (the stress-only weighting) and every run its ``max_energy_error`` (taken over
+the energy of the earlier checks)."""
 
 import json
 

@@ -1,6 +1,7 @@
 """Every spec in ``studies/`` loads, builds and says where its schema is; the seed scene
 is the deck's scene (docs/model.md section 8) and conserves momentum and energy."""
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +36,14 @@ def test_study_spec_builds(path):
     assert schema.is_file(), f"{path.name} points at a missing schema {schema}"
     scene = build_scene(sphstudy.load_spec(path))
     assert len(scene.state.m) > 0
+
+
+@pytest.mark.parametrize("path", SPECS, ids=lambda p: p.name)
+def test_a_spec_reads_back_from_its_own_dump(path):
+    """The spec a result file stores (defaults spelled out) is the same run again."""
+    spec = sphstudy.load_spec(path)
+    again = sphstudy.parse_spec(json.loads(spec.to_json()))
+    assert again.canonical_json() == spec.canonical_json()
 
 
 @pytest.mark.parametrize("path", STUDY_SPECS, ids=lambda p: p.name)

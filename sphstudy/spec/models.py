@@ -725,10 +725,10 @@ def _check_output_variables(spec: RunSpec) -> Iterator[Problem]:
 
 def _check_coupling(spec: RunSpec) -> Iterator[Problem]:
     coupling = spec.coupling
-    given = coupling.model_fields_set
     if coupling.mode is not None:
+        # by value, not by presence: a dumped spec spells out the defaults
         for name in ("disconnect_objects", "factors"):
-            if name in given:
+            if getattr(coupling, name):
                 yield ("coupling", name), (
                     f"mode {coupling.mode!r} already sets the group coupling; give either "
                     "a mode or disconnect_objects/factors")
