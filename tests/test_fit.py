@@ -16,6 +16,8 @@ from typer.testing import CliRunner
 from sphstudy.cli import app
 from sphstudy.fit import load_fit, open_fit, parse_fit, run_fit
 from sphstudy.fit.load import FitParameter
+from sphstudy.fit.search import Evaluation, FitResult
+from sphstudy.fit.session import _best_of_all
 from sphstudy.fit.quantities import UnitsError, conversion_factor
 from sphstudy.spec.errors import SpecError
 from sphstudy.study import CaseStore
@@ -343,3 +345,13 @@ def test_grid_values_are_the_round_numbers_the_bounds_make():
     assert [p.value(k / 6) for k in range(7)] == [-1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 2.0]
     assert str(p.value(1 / 3)) == "0.0"  # not -0.0
     assert p.value(0.123456789) == pytest.approx(-1.0 + 3 * 0.123456789, abs=1e-11)
+
+
+def test_a_fit_takes_a_better_point_another_fit_evaluated():
+    """The optimum is the best evaluation of the session for that fit's misfit, and the
+    bracket the nearest evaluations on either side, whoever asked for them."""
+    evaluations = [Evaluation((x,), f"k{x}", "completed") for x in (0.0, 0.9, 1.0, 1.1, 2.0)]
+    misfit = np.array([0.9, 0.05, 0.01, 0.2, 0.8])
+    result = FitResult((0.9,), "converged", True, 5, [(0.0, 2.0)])
+    _best_of_all(result, evaluations, misfit, 1)
+    assert result.optimum == (1.0,) and result.bracket == [(0.9, 1.1)]

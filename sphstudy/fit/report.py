@@ -25,8 +25,8 @@ from ..plotting import axis_label, new_figure, save_figures, time_scale
 
 __all__ = ["plot_best_fit", "plot_calibration", "plot_objective", "write_report"]
 
-#: Most fits drawn in panels (the rest are in the report's table).
-MAX_PANELS = 6
+#: Most fits drawn in panels (the rest are in the report's table; the figure says so).
+MAX_PANELS = 12
 
 
 def _fit_dims(ds: xr.Dataset) -> list[str]:
@@ -46,11 +46,13 @@ def _fits(ds: xr.Dataset) -> list[tuple[str, xr.Dataset]]:
     return out
 
 
-def _panels(n: int) -> tuple[Figure, list[Any]]:
-    n = min(n, MAX_PANELS)
-    cols = min(n, 3)
+def _panels(total: int) -> tuple[Figure, list[Any]]:
+    n = min(total, MAX_PANELS)
+    cols = min(n, 4)
     rows = -(-n // cols)
     fig = new_figure(figsize=(4.2 * cols, 3.4 * rows))
+    if total > n:
+        fig.suptitle(f"the first {n} of {total} fits (all of them in report.md)", fontsize=9)
     axes = np.atleast_1d(fig.subplots(rows, cols)).ravel()
     for ax in axes[n:]:
         ax.set_visible(False)
@@ -73,8 +75,12 @@ def plot_objective(ds: xr.Dataset) -> Figure:
                     label=label or None)
             ax.plot(sel["optimum"].values[0], sel["objective_at_optimum"].values, "*",
                     ms=12, color=colour, mec="k")
-        if np.nanmin(ds["objective"].values) > 0:
+        objectives = ds["objective"].values
+        positive = objectives[objectives > 0]
+        if np.nanmin(objectives) > 0:
             ax.set_yscale("log")
+        elif positive.size:  # a misfit of 0 (the reference's own run) stays on the axis
+            ax.set_yscale("symlog", linthresh=float(positive.min()))
         ax.set_xlabel(fields[0])
         ax.set_ylabel(axis_label(ds["objective"], "objective"))
         if any(label for label, _ in fits):

@@ -94,6 +94,25 @@ def _measure(store: CaseStore, key: str | None, m: Measure, system: str) -> floa
         return np.nan
 
 
+def _best_of_all(result: FitResult, evaluations: list[Evaluation], objective: np.ndarray,
+                 k: int | None) -> None:
+    """Make `result`'s optimum the best of every evaluation of the session, when one that
+    another fit asked for beats the optimiser's (the fits share their runs, and Brent
+    stops at its tolerance), and a one-parameter bracket the nearest evaluations on
+    either side, whichever fit asked for them. The set of evaluations depends only on
+    misfits, so this is deterministic too."""
+    if k is None or not np.isfinite(objective).any():
+        return
+    best = int(np.nanargmin(objective))
+    if objective[best] < objective[k]:
+        result.optimum = evaluations[best].values
+    if len(result.optimum) == 1:
+        x = result.optimum[0]
+        others = [ev.values[0] for ev in evaluations]
+        result.bracket = [(max((v for v in others if v < x), default=x),
+                           min((v for v in others if v > x), default=x))]
+
+
 def _summary(fit: Fit, runs: Runs, comparisons: list[Comparison], results: list[FitResult],
              series: list[Series], directory: Path) -> FitOutcome:
     """Every evaluation's misfit to every reference, and at each optimum the uncertainty,
@@ -110,6 +129,8 @@ def _summary(fit: Fit, runs: Runs, comparisons: list[Comparison], results: list[
             m = runs.misfit(comparison, ev)
             if m is not None:
                 outcome.objective[j, i], outcome.mean_square[j, i] = m.value, m.mean_square
+    for j, result in enumerate(results):
+        _best_of_all(result, evaluations, outcome.objective[j], outcome.optimum_index(j))
     u = np.array([[(v - p.lo) / p.width for p, v in zip(fit.parameters, ev.values)]
                   for ev in evaluations])
     steps = np.array([1.0 / (n - 1) for n in fit.grid])
