@@ -9,16 +9,14 @@ upper end).
 
 from __future__ import annotations
 
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import xarray as xr
 
-from .. import __version__
 from ..io.atomic import write_with
-from ..study.collect import coord_values
+from ..study.collect import coord_values, provenance
 from ..units import unit
 from .objective import UNCERTAINTY_NOTE
 from .search import PENALTY
@@ -28,8 +26,6 @@ if TYPE_CHECKING:
     from .session import FitOutcome
 
 __all__ = ["fit_dataset", "fit_path", "open_fit", "write_fit_dataset"]
-
-CONVENTIONS = "CF-1.10"
 
 
 def fit_path(directory: str | Path) -> Path:
@@ -146,11 +142,7 @@ def fit_dataset(outcome: FitOutcome, command: list[str] | None = None) -> xr.Dat
         data[f"reference_{m.label}"] = per_fit(reference_values, (), {
             **attrs, "long_name": attrs["long_name"] + ", reference run (NaN: a file)"})
     attrs = {
-        "Conventions": CONVENTIONS,
-        "title": fit.spec.title,
-        "source": f"sphstudy {__version__}",
-        "history": f"{datetime.now(timezone.utc).isoformat(timespec='seconds')}: "
-                   + " ".join(command or ["sphstudy", "fit"]),
+        **provenance(fit.spec.title, command or ["sphstudy", "fit"]),
         "fit": fit.spec.model_dump_json(),
         "units_system": system,
         "objective": f"{obj.norm} norm of the {obj.scale} residuals of "

@@ -38,6 +38,13 @@ SCALARS = ("status", "reason", "case_key", "wall_time", "steps", "particle_steps
 _KEPT_ATTRS = ("units", "long_name")
 
 
+def provenance(title: str, command: list[str]) -> dict[str, str]:
+    """The CF global attributes every collected dataset opens with (study and fit)."""
+    return {"Conventions": CONVENTIONS, "title": title, "source": f"sphstudy {__version__}",
+            "history": f"{datetime.now(timezone.utc).isoformat(timespec='seconds')}: "
+                       + " ".join(command)}
+
+
 def study_path(directory: str | Path) -> Path:
     """Where a study directory's collected dataset is."""
     return Path(directory) / "study.nc"
@@ -199,11 +206,7 @@ def collect_study(study: Study, directory: str | Path, command: list[str] | None
             scalar(name, [number(i, name) for i in info], attrs)
 
     attrs = {
-        "Conventions": CONVENTIONS,
-        "title": study.spec.title,
-        "source": f"sphstudy {__version__}",
-        "history": f"{datetime.now(timezone.utc).isoformat(timespec='seconds')}: "
-                   + " ".join(command or ["sphstudy", "study"]),
+        **provenance(study.spec.title, command or ["sphstudy", "study"]),
         "study": study.spec.model_dump_json(),
         "resampling": RESAMPLING,
         "cases": len(study.cases),
