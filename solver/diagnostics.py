@@ -57,22 +57,28 @@ def nearest_particle(x, point):
 
 @njit(cache=True)
 def interpolate(x, m, rho, h, values, point, kernel):
-    """SPH estimate ``sum_j (m_j / rho_j) A_j W(|p - x_j|, h_j)`` at a fixed point.
+    """SPH estimate ``sum_j (m_j / rho_j) A_j W(|p - x_j|, h_j)`` at a fixed point, and the
+    number of particles whose support reaches it.
 
-    ``values`` is (N, k); returns k numbers (zeros where no particle reaches the point).
+    ``values`` is (N, k); returns k numbers, NaN where no particle reaches the point (a
+    sum over nobody is no estimate, not zero).
     """
     n, dim = x.shape
     out = np.zeros(values.shape[1])
+    count = 0
     for j in range(n):
         r2 = 0.0
         for d in range(dim):
             dd = point[d] - x[j, d]
             r2 += dd * dd
         if r2 < (SUPPORT * h[j]) ** 2:
+            count += 1
             w = m[j] / rho[j] * kernel_w(kernel, np.sqrt(r2), h[j], dim)
             for k in range(values.shape[1]):
                 out[k] += w * values[j, k]
-    return out
+    if count == 0:
+        out[:] = np.nan
+    return out, count
 
 
 @njit(cache=True)

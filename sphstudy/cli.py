@@ -1,28 +1,48 @@
 """The ``sphstudy`` command line: validate, run, schema, import-sphinx, plot, study, report
 and fit.
 
-Exit codes: 0 success; 1 a spec that cannot be used (file, field path and reason are
-printed); 2 usage errors (typer's own); 3 a run that ended unstable (its result file is
-still written, with the status and reason); 130 interrupted (a restart dump is kept).
+Exit codes:
+
+- 0 success;
+- 1 an input that cannot be used: a spec, study, fit or deck (file, field path or line and
+  column, and reason are printed), an existing output without ``--overwrite``, a study
+  too large without ``--yes``;
+- 2 usage errors (typer's own);
+- 3 a run that ended unstable (its result file is still written, with the status and
+  reason), or a fit that found no optimum;
+- 4 a study in which a case failed (the others are kept; the reasons are in the dataset);
+- 5 an output that cannot be written (a missing or read-only folder, a full disk); what
+  was computed up to the last dump is kept;
+- 70 an internal error: a bug in sphstudy, reported in one line (``SPHSTUDY_DEBUG=1``
+  prints the traceback);
+- 130 stopped by SIGINT (Ctrl-C), 143 by SIGTERM (a batch scheduler): the step finishes,
+  a restart dump is written, and rerunning with ``--resume`` (a study: rerunning it)
+  continues.
 """
 
+import functools
 import os
 import sys
+import tempfile
 import threading
 import time
+import traceback
 from pathlib import Path
 
+import click
 import typer
 from rich.console import Console
 from rich.progress import BarColumn, Progress, ProgressColumn, TextColumn, TimeRemainingColumn
 from rich.text import Text
 
-from .io.atomic import write_text
+from . import signals
+from .io.atomic import WriteError, write_text
 from .io.sphinx import import_file, render_spec_yaml
-from .runner import restart_path, run as run_spec
+from .runner import partial_path, restart_path, run as run_spec
 from .runner.scene import build_scene
 from .schema import write_schemas
 from .spec import SpecError, load_spec
+from .spec.loading import load_yaml, read_text
 
 #: The committed JSON Schema directory (specs written here point at it).
 SCHEMA_DIR = Path(__file__).resolve().parents[1] / "schemas"
@@ -31,7 +51,77 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Parameter studies of impacts on partially coupled objects with SPH.")
 err = Console(stderr=True)
 
-EXIT_SPEC, EXIT_UNSTABLE, EXIT_INTERRUPTED = 1, 3, 130
+EXIT_SPEC, EXIT_UNSTABLE, EXIT_FAILED, EXIT_WRITE, EXIT_INTERNAL = 1, 3, 4, 5, 70
+#: Cases a study may have before ``sphstudy study`` asks for ``--yes``.
+CONFIRM_CASES = 10_000
+
+
+def command(*args, **kwargs):
+    """``app.command`` for a function whose failures reach the user as one line each and an
+    exit code (see the module docstring), never as a traceback."""
+
+    def register(fn):
+        @functools.wraps(fn)
+        def guarded(*a, **k):
+            try:
+                with signals.raising():  # SIGTERM, like Ctrl-C, where no run defers it
+                    return fn(*a, **k)
+            except (typer.Exit, typer.Abort, click.exceptions.Exit, click.ClickException,
+                    click.exceptions.Abort):
+                raise
+            except KeyboardInterrupt as exc:
+                err.print(f"{_stopped(exc)} before anything was kept", markup=False)
+                raise typer.Exit(signals.exit_code(exc))
+            except WriteError as exc:
+                _error(str(exc))
+                raise typer.Exit(EXIT_WRITE)
+            except Exception as exc:  # noqa: BLE001 -- a bug: one line, not a traceback
+                if os.environ.get("SPHSTUDY_DEBUG"):
+                    traceback.print_exc()
+                _error(f"internal error ({type(exc).__name__}: {exc}); this is a bug in "
+                       "sphstudy: please report it with the command and its input files "
+                       "(SPHSTUDY_DEBUG=1 prints the traceback)")
+                raise typer.Exit(EXIT_INTERNAL)
+
+        return app.command(*args, **kwargs)(guarded)
+
+    return register
+
+
+def _error(line):
+    err.print(Text.assemble(("error", "red"), ": ", line), highlight=False, soft_wrap=True)
+
+
+def _warn(line):
+    err.print(Text.assemble(("warning", "yellow"), ": ", line), highlight=False, soft_wrap=True)
+
+
+def _stopped(exc):
+    return "terminated (SIGTERM)" if getattr(exc, "signum", None) == signals.signal.SIGTERM \
+        else "interrupted"
+
+
+def _writable_file(path):
+    """Refuse, before anything runs, a result whose folder is missing or cannot be written."""
+    folder = path.resolve().parent
+    if not folder.is_dir():
+        raise WriteError(path, f"{folder} is not a folder" if folder.exists()
+                         else f"folder {folder} does not exist")
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise WriteError(path, exc) from exc
+
+
+def _writable_folder(path):
+    """Create the output folder `path` (in an existing folder) and check it takes files."""
+    _writable_file(path)
+    try:
+        path.mkdir(exist_ok=True)
+    except OSError as exc:
+        raise WriteError(path, exc) from exc
+    _writable_file(path / "probe")
 
 
 def _fail(exc, path):
@@ -39,7 +129,7 @@ def _fail(exc, path):
     if exc.source is None:
         exc.source = str(path)
     for line in exc.lines():
-        err.print(Text.assemble(("error", "red"), ": ", line), highlight=False, soft_wrap=True)
+        _error(line)
     raise typer.Exit(EXIT_SPEC)
 
 
@@ -53,13 +143,72 @@ def _load(path):
     return spec, scene
 
 
-@app.command()
-def validate(spec: Path = typer.Argument(..., help="Run spec (YAML).")):
-    """Check a run spec, particles included, and print what it builds."""
-    s, scene = _load(spec)
+#: The files `validate` knows, told apart by a top-level key only that kind has.
+_KIND_KEYS = (("fit", "parameters"), ("study", "axes"), ("study", "cases"))
+
+
+def _kind_of(path):
+    """``run``, ``study`` or ``fit``: which kind of the project's YAML files `path` holds."""
+    data = load_yaml(read_text(path, "YAML"), str(path))
+    if isinstance(data, dict):
+        for kind, key in _KIND_KEYS:
+            if key in data:
+                return kind
+    return "run"
+
+
+@command()
+def validate(spec: Path = typer.Argument(..., help="Run, study or fit spec (YAML).")):
+    """Check a run spec (particles included), a study spec (its cases and unique runs,
+    each run's particles) or a fit spec, and print what it holds; nothing runs."""
+    try:
+        kind = _kind_of(spec)
+    except SpecError as exc:
+        _fail(exc, spec)
+    {"run": _validate_run, "study": _validate_study, "fit": _validate_fit}[kind](spec)
+
+
+def _validate_run(path):
+    _, scene = _load(path)
+    typer.echo(f"{path}: valid run spec; {_particles(scene)}")
+
+
+def _particles(scene):
     counts = {n: int((scene.state.mat == k).sum()) for k, n in enumerate(scene.region_names)}
-    typer.echo(f"{spec}: valid; {len(scene.state.m)} particles at spacing {scene.spacing:.6g} "
-               f"({', '.join(f'{n} {c}' for n, c in counts.items())})")
+    return (f"{len(scene.state.m)} particles at spacing {scene.spacing:.6g} "
+            f"({', '.join(f'{n} {c}' for n, c in counts.items())})")
+
+
+def _validate_study(path):
+    from .study import MAX_CASES, load_study
+
+    try:
+        s = load_study(path, max_cases=MAX_CASES)
+    except SpecError as exc:
+        _fail(exc, path)
+    unique = s.unique_cases()
+    typer.echo(f"{path}: valid study spec; {len(s.cases)} cases, {len(unique)} unique runs")
+    for case in s.cases:
+        label = ", ".join(f"{f}={v}" for f, v in case.values.items())
+        typer.echo(f"  {case.key}  {label}")
+    for key, case in unique.items():  # the particles of each run, up to the first bad one
+        try:
+            build_scene(case.spec)
+        except SpecError as exc:
+            label = ", ".join(f"{f}={v}" for f, v in case.values.items())
+            _fail(SpecError([(p, f"case {label}: {r}") for p, r in exc.problems]), path)
+    typer.echo(f"{path}: every unique run builds its particles")
+
+
+def _validate_fit(path):
+    from .fit import load_fit
+
+    try:
+        f = load_fit(path)
+    except SpecError as exc:
+        _fail(exc, path)
+    fields = ", ".join(p.field for p in f.parameters)
+    typer.echo(f"{path}: valid fit spec; {len(f.points)} fit(s) of {fields}")
 
 
 class _StepsPerSecond(ProgressColumn):
@@ -68,7 +217,7 @@ class _StepsPerSecond(ProgressColumn):
         return Text(f"{rate:,.0f} steps/s" if rate else "", style="cyan")
 
 
-@app.command()
+@command()
 def run(
     spec: Path = typer.Argument(..., help="Run spec (YAML)."),
     output: Path = typer.Option(..., "-o", "--output", help="Result file (netCDF4)."),
@@ -76,12 +225,14 @@ def run(
     resume: bool = typer.Option(False, "--resume", help="Continue from the last restart dump."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ):
-    """Run a spec and write one netCDF4 result file."""
+    """Run a spec and write one netCDF4 result file (streamed to OUTPUT.part, renamed
+    when the run ends)."""
     s, _ = _load(spec)
     resuming = resume and restart_path(output).exists()  # continues the unfinished output
     if output.exists() and not overwrite and not resuming:
-        err.print(Text.assemble(("error", "red"), f": {output} exists; pass --overwrite to replace it"))
+        _error(f"{output} exists; pass --overwrite to replace it")
         raise typer.Exit(EXIT_SPEC)
+    _writable_file(output)
     if resume and not resuming:
         err.print(f"no restart dump at {restart_path(output)}; starting from t = 0", markup=False)
     progress = Progress(TextColumn("[bold]t = {task.fields[t]:.4g}"), BarColumn(),
@@ -102,14 +253,21 @@ def run(
         try:
             tree = run_spec(s, output, resume=resume, overwrite=overwrite, progress=report,
                             command=["sphstudy", *sys.argv[1:]])
-        except KeyboardInterrupt:
-            err.print(f"interrupted; resume with --resume (restart dump {restart_path(output)})",
-                      markup=False)
-            raise typer.Exit(EXIT_INTERRUPTED)
+        except KeyboardInterrupt as exc:
+            err.print(f"{_stopped(exc)}; resume with --resume (unfinished result "
+                      f"{partial_path(output)}, restart dump {restart_path(output)})", markup=False)
+            raise typer.Exit(signals.exit_code(exc))
+        except WriteError as exc:
+            kept = [p for p in (partial_path(output), restart_path(output)) if p.exists()]
+            _error(f"{exc}; " + (f"kept {' and '.join(map(str, kept))}: make room and rerun "
+                                 "with --resume" if kept else "nothing was kept"))
+            raise typer.Exit(EXIT_WRITE)
         except SpecError as exc:
             _fail(exc, spec)
     with tree:
         a = dict(tree.attrs)
+    for line in filter(None, str(a.get("warnings", "")).split("\n")):
+        _warn(f"{output}: {line}")
     msg = (f"{output}: {a['status']} at t = {a['end_time']:.6g} after {a['steps']} steps, "
            f"{a['wall_time']:.1f} s wall, {a['particle_steps_per_second']:.3g} particle-steps/s")
     if a["status"] != "completed":
@@ -118,7 +276,7 @@ def run(
     typer.echo(msg)
 
 
-@app.command()
+@command()
 def schema(directory: Path = typer.Option(Path("schemas"), "-d", "--directory",
                                           help="Where to write the JSON Schema files.")):
     """Write the JSON Schema of run specs (for editors and validation)."""
@@ -126,7 +284,7 @@ def schema(directory: Path = typer.Option(Path("schemas"), "-d", "--directory",
         typer.echo(str(path))
 
 
-@app.command("import-sphinx")
+@command("import-sphinx")
 def import_sphinx(
     deck: Path = typer.Argument(..., help="SPHINX input deck."),
     output: Path = typer.Option(..., "-o", "--output", help="Run spec to write (YAML)."),
@@ -134,7 +292,7 @@ def import_sphinx(
 ):
     """Translate a SPHINX input deck into a run spec; unsupported keywords are warned about."""
     if output.exists() and not overwrite:
-        err.print(Text.assemble(("error", "red"), f": {output} exists; pass --overwrite to replace it"))
+        _error(f"{output} exists; pass --overwrite to replace it")
         raise typer.Exit(EXIT_SPEC)
     try:
         spec, warnings = import_file(deck)
@@ -144,12 +302,11 @@ def import_sphinx(
     text = render_spec_yaml(spec, warnings, deck.name, schema_path=schema.as_posix())
     write_text(output, text)
     for line in warnings:
-        err.print(Text.assemble(("warning", "yellow"), f": {deck}: {line}"), highlight=False,
-                  soft_wrap=True)
+        _warn(f"{deck}: {line}")
     typer.echo(f"{output}: written ({len(warnings)} warnings)")
 
 
-@app.command()
+@command()
 def plot(
     result: Path = typer.Argument(..., help="Result file (netCDF4) of a run."),
     color: str = typer.Option("region", "--color", help="region, group, or a dumped variable."),
@@ -161,18 +318,18 @@ def plot(
     from .plotting import plot_result  # matplotlib only when plotting
 
     if not result.exists():
-        err.print(Text.assemble(("error", "red"), f": {result}: file not found"))
+        _error(f"{result}: file not found")
         raise typer.Exit(EXIT_SPEC)
     try:
         paths = plot_result(result, out_dir=out_dir, color=color, times=time_, history=history)
     except ValueError as exc:
-        err.print(Text.assemble(("error", "red"), f": {result}: {exc}"))
+        _error(f"{result}: {exc}")
         raise typer.Exit(EXIT_SPEC)
     for path in paths:
         typer.echo(str(path))
 
 
-@app.command()
+@command()
 def study(
     study_file: Path = typer.Argument(..., help="Study spec (YAML)."),
     output: Path = typer.Option(..., "-o", "--output", help="Study directory (cases/ and study.nc)."),
@@ -181,15 +338,23 @@ def study(
     scheduler: str = typer.Option(None, "--scheduler",
                                   help="Address of a Dask distributed scheduler to run the cases on."),
     force: bool = typer.Option(False, "--force", help="Rerun every case, finished or not."),
+    yes: bool = typer.Option(False, "--yes", help=f"Run a study of more than {CONFIRM_CASES:,} "
+                             "cases."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ):
-    """Run every case of a study (skipping finished ones) and collect DIR/study.nc."""
-    from .study import CaseStore, load_study, run_study
+    """Run every case of a study (skipping finished ones, resuming interrupted ones) and
+    collect DIR/study.nc; exit 4 when a case failed."""
+    from .study import MAX_CASES, CaseStore, TooManyCases, load_study, run_study
 
     try:
-        s = load_study(study_file)
+        s = load_study(study_file, max_cases=MAX_CASES if yes else CONFIRM_CASES)
+    except TooManyCases as exc:
+        _error(f"{study_file}: the study has {exc.count:,} cases, more than "
+               f"{CONFIRM_CASES:,}; pass --yes to run them")
+        raise typer.Exit(EXIT_SPEC)
     except SpecError as exc:
         _fail(exc, study_file)
+    _writable_folder(output)
     unique = s.unique()
     typer.echo(f"{study_file}: {len(s.cases)} cases, {len(unique)} unique runs -> {output}")
     progress = Progress(TextColumn("[bold]cases"), BarColumn(),
@@ -214,10 +379,10 @@ def study(
         try:
             outcome = run_study(s, output, workers=workers, scheduler=scheduler, force=force,
                                 progress=report, command=["sphstudy", *sys.argv[1:]])
-        except KeyboardInterrupt:
-            err.print("interrupted; finished cases are kept, run the study again to continue",
-                      markup=False)
-            raise typer.Exit(EXIT_INTERRUPTED)
+        except KeyboardInterrupt as exc:
+            err.print(f"{_stopped(exc)}; finished cases are kept, and running ones dumped: run "
+                      "the study again to continue", markup=False)
+            raise typer.Exit(signals.exit_code(exc))
         finally:
             stop.set()
             watcher.join()
@@ -225,9 +390,14 @@ def study(
     typer.echo(f"{output}: ran {outcome.ran}, skipped {outcome.skipped}, failed {outcome.failed}, "
                f"unstable {outcome.unstable} of {outcome.total} unique runs; "
                f"dataset {outcome.dataset}")
+    if outcome.failed:
+        for key, result in outcome.results.items():
+            if result["status"] == "failed":
+                _error(f"case {key} failed: {result['reason']}")
+        raise typer.Exit(EXIT_FAILED)
 
 
-@app.command()
+@command()
 def report(directory: Path = typer.Argument(..., help="Study directory (holding study.nc).")):
     """Print a study's cases (and, for a verification study, its convergence orders and
     error per run time) and write its figures (PNG) into the directory."""
@@ -236,7 +406,7 @@ def report(directory: Path = typer.Argument(..., help="Study directory (holding 
     from .verify.convergence import convergence_table
 
     if not study_path(directory).is_file():
-        err.print(Text.assemble(("error", "red"), f": {study_path(directory)}: file not found"))
+        _error(f"{study_path(directory)}: file not found")
         raise typer.Exit(EXIT_SPEC)
     ds = open_study(directory)
     console = Console(width=200)
@@ -248,7 +418,7 @@ def report(directory: Path = typer.Argument(..., help="Study directory (holding 
         typer.echo(str(path))
 
 
-@app.command()
+@command()
 def fit(
     fit_file: Path = typer.Argument(..., help="Fit spec (YAML)."),
     output: Path = typer.Option(..., "-o", "--output",
@@ -268,6 +438,7 @@ def fit(
         f = load_fit(fit_file)
     except SpecError as exc:
         _fail(exc, fit_file)
+    _writable_folder(output)
     fields = ", ".join(p.field for p in f.parameters)
     typer.echo(f"{fit_file}: {len(f.points)} fit(s) of {fields} -> {output}")
 
@@ -278,10 +449,10 @@ def fit(
     try:
         outcome = run_fit(f, output, workers=workers, scheduler=scheduler, progress=say,
                           command=["sphstudy", *sys.argv[1:]])
-    except KeyboardInterrupt:
-        err.print("interrupted; finished runs are kept, run the fit again to continue",
+    except KeyboardInterrupt as exc:
+        err.print(f"{_stopped(exc)}; finished runs are kept, run the fit again to continue",
                   markup=False)
-        raise typer.Exit(EXIT_INTERRUPTED)
+        raise typer.Exit(signals.exit_code(exc))
     except SpecError as exc:
         _fail(exc, fit_file)
     for j, point in enumerate(f.points):

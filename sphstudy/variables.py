@@ -41,6 +41,8 @@ PARTICLE = _table(
     V("velocity", "velocity", "particle velocity"),
     V("region", "1", "region index of the particle"),
     V("group", "1", "group index of the particle (-1: in no group)"),
+    V("neighbours", "1", "particles whose kernel support reaches an Eulerian probe's point "
+      "(0: its values are NaN)"),
     V("csq", "velocity_squared", "squared bulk sound speed", compute="csq"),
     V("nn_per_point", "1", "number of neighbours within the kernel support",
       compute="neighbour_count"),

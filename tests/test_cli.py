@@ -71,6 +71,21 @@ MALFORMED: list[tuple[str, Callable[[], dict[str, Any] | str], str, str]] = [
     ("nparticles too many for memory",
      lambda: put(tiny_spec(), "particles", {"nparticles": 10**9}),
      "particles.nparticles", "cannot fit in memory"),
+    ("spacing whose square underflows", lambda: put(tiny_spec(), "particles.spacing", 1e-200),
+     "particles.spacing", "gives about 1.01e+304 particles, which cannot fit"),
+    ("spacing whose square overflows", lambda: put(tiny_spec(), "particles.spacing", 1e200),
+     "regions.flyer", "receives no particle"),
+    ("sphere whose area overflows", lambda: put(tiny_spec(), "regions.ball", {
+        "shape": {"type": "sphere", "radius": 1e160}, "density": 2.7, "eos": "al"}),
+     "regions.ball.shape", "is too large: its size overflows a double"),
+    ("translate beyond a double", lambda: put(tiny_spec(), "regions.flyer.transforms",
+                                              [{"translate": [1e308, 0.0]}, {"translate": [1e308, 0.0]}]),
+     "regions.flyer", "its bounding box overflows a double"),
+    ("regions too far apart for the lattice",
+     lambda: put(tiny_spec(), "regions.flyer.transforms", [{"translate": [-1e7, 0.0]}]),
+     "regions", "lattice points at spacing 0.05, more than the 200000000 particles"),
+    ("c0 whose square overflows", lambda: put(tiny_spec(), "materials.eos.al.c0", 1e300),
+     "regions.flyer", "signal speed sqrt(c0² + 4 G / 3 ρ0) that overflows a double"),
     ("both spacing and nparticles", lambda: put(tiny_spec(), "particles.nparticles", 200),
      "particles", "give exactly one of nparticles or spacing"),
     ("dimension 3", lambda: put(tiny_spec(), "dimension", 3),
@@ -194,7 +209,7 @@ def test_validate_good_spec_prints_particle_count(spec_file, cli):
     path = spec_file(tiny_spec())
     result = cli("validate", path)
     assert result.exit_code == 0, result.output
-    assert f"{path}: valid; 200 particles" in result.output
+    assert f"{path}: valid run spec; 200 particles" in result.output
     assert "flyer 100" in result.output and "target 100" in result.output
 
 
@@ -401,3 +416,75 @@ def test_api_run_without_output_returns_the_same_tree(tiny_result, tmp_path):
                     np.testing.assert_array_equal(mine[name].values, node.ds[name].values)
         assert tree.attrs["status"] == written.attrs["status"] == "completed"
         assert tree.attrs["spec"] == written.attrs["spec"]
+
+
+# --- validate takes any of the project's YAML files; no traceback reaches a user -----------
+
+
+def test_validate_a_study_prints_its_cases_and_unique_runs_and_runs_nothing(tmp_path, cli):
+    study = tmp_path / "study.yaml"
+    (tmp_path / "base.yaml").write_text(yaml.safe_dump(tiny_spec()), encoding="utf-8")
+    study.write_text(yaml.safe_dump({
+        "base": "base.yaml",
+        "axes": [{"field": "coupling.mode", "values": ["welded", "partial"]},
+                 {"field": "coupling.factor", "values": [0.0, 1.0]}]}), encoding="utf-8")
+    before = sorted(tmp_path.iterdir())
+    result = cli("validate", study)
+    assert result.exit_code == 0, result.output
+    assert f"{study}: valid study spec; 4 cases, 2 unique runs"  # partial at 1 is welded in result.output
+    assert result.output.count("coupling.mode=") == 4  # one line a case, with its key
+    assert "every unique run builds its particles" in result.output
+    assert sorted(tmp_path.iterdir()) == before
+
+
+def test_validate_a_study_names_the_first_case_whose_particles_fail(tmp_path, cli):
+    (tmp_path / "base.yaml").write_text(yaml.safe_dump(tiny_spec()), encoding="utf-8")
+    study = tmp_path / "study.yaml"
+    study.write_text(yaml.safe_dump({"base": "base.yaml", "axes": [
+        {"field": "regions.target.shape.lower", "values": [[0.0, 0.0], [-0.2, 0.0]]}]}),
+        encoding="utf-8")
+    result = cli("validate", study)
+    assert result.exit_code == 1, result.output
+    assert (f"error: {study}: regions.target: case regions.target.shape.lower=[-0.2, 0.0]: "
+            "overlaps region 'flyer'") in result.output
+
+
+def test_validate_a_fit_spec(cli):
+    path = REPO / "studies" / "weld_calibration.yaml"
+    result = cli("validate", path)
+    assert result.exit_code == 0, result.output
+    assert f"{path}: valid fit spec; 7 fit(s) of coupling.factor" in result.output
+
+
+def test_validate_the_disconnect_factor_study(cli):
+    path = REPO / "studies" / "disconnect_factor.yaml"  # "axes: Extra inputs" before
+    result = cli("validate", path)
+    assert result.exit_code == 0, result.output
+    assert "valid study spec" in result.output
+
+
+def test_a_bug_is_one_line_and_exit_70_not_a_traceback(spec_file, cli, monkeypatch):
+    import sphstudy.cli
+
+    def broken(spec):
+        return 1 / 0
+
+    monkeypatch.setattr(sphstudy.cli, "build_scene", broken)
+    result = cli("validate", spec_file(tiny_spec()))
+    assert result.exit_code == 70
+    assert result.output.startswith("error: internal error (ZeroDivisionError: division by zero)")
+    assert "Traceback" not in result.output and len(result.output.strip().splitlines()) == 1
+
+
+def test_a_study_of_more_than_10000_cases_asks_for_yes_before_anything_runs(tmp_path, cli):
+    (tmp_path / "base.yaml").write_text(yaml.safe_dump(tiny_spec()), encoding="utf-8")
+    study = tmp_path / "study.yaml"
+    study.write_text(yaml.safe_dump({"base": "base.yaml", "axes": [
+        {"field": "regions.flyer.density", "linspace": {"start": 2.6, "stop": 2.8, "num": 101}},
+        {"field": "regions.target.density", "linspace": {"start": 2.6, "stop": 2.8, "num": 100}},
+    ]}), encoding="utf-8")
+    result = cli("study", study, "-o", tmp_path / "out", "-q")
+    assert result.exit_code == 1, result.output
+    assert result.output == (f"error: {study}: the study has 10,100 cases, more than 10,000; "
+                             "pass --yes to run them\n")
+    assert not (tmp_path / "out").exists()

@@ -270,6 +270,16 @@ BAD = {
     "reference axes on a file": ({"reference": {"axes": [{"field": "coupling.factor",
                                                           "values": [0.1]}]}},
                                  "reference.axes", "need a run reference"),
+    "reference file a device": ({"reference": {"file": "/dev/zero"}},
+                                "reference.file", "/dev/zero: is not a regular file"),
+    "bounds wider than a float": (
+        {"parameters": [{"field": "regions.flyer.velocity.0", "bounds": [-1e308, 1e308]}]},
+        "parameters.0.bounds", "too far apart: their width is not a finite number"),
+    "10^12 reference points": (
+        {"reference": {"run": "other.yaml", "file": None, "time": None, "value": None,
+                       "axes": [{"field": "regions.flyer.velocity.0",
+                                 "linspace": {"start": 100, "stop": 200, "num": 10**12}}]}},
+        "reference.axes", "the axes give 1.0e+12 cases, more than the limit of 1000000"),
 }
 
 
@@ -296,6 +306,15 @@ def test_bad_fit_is_refused_before_anything_runs(tmp_path, cli, name):
     assert result.exit_code == 1 and "Traceback" not in result.output
     assert f"{path}: {where}: " in result.output and reason in result.output
     assert not out.exists()
+
+
+def test_bounds_near_the_largest_float_have_a_finite_middle(tmp_path):
+    """(lo + hi) / 2 overflows to inf here; lo + (hi - lo) / 2 does not."""
+    path = write_fit(tmp_path, probe_fit(parameters=[{"field": "materials.eos.cu.c0",
+                                                       "bounds": [1e308, 1.7e308]}]),
+                     model=probe_spec())
+    (tmp_path / "record.csv").write_text(RECORD)
+    assert load_fit(path).parameters[0].width == pytest.approx(0.7e308)
 
 
 def test_a_parameter_the_run_ignores_is_refused(tmp_path):

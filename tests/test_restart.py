@@ -22,7 +22,7 @@ import xarray as xr
 import sphstudy
 from sphstudy.spec.errors import SpecError
 from sphstudy.spec.loading import parse_spec
-from sphstudy.runner import restart_path
+from sphstudy.runner import partial_path, restart_path
 from tiny_specs import tiny_spec, write_spec
 
 #: Differ between an uninterrupted and a resumed run by nature.
@@ -81,10 +81,11 @@ def test_resume_after_interrupt_in_process_is_bit_identical(tmp_path, stop_step)
     b_path = tmp_path / "b.nc"
     with pytest.raises(KeyboardInterrupt):
         sphstudy.run(spec, b_path, progress=_StopAt(stop_step))
-    # An interrupted run leaves its restart dump and an unfinished result (no temporary file).
-    assert _names(tmp_path) == ["a.nc", "b.nc", "b.nc.restart"]
+    # An interrupted run leaves its restart dump and an unfinished result beside the final
+    # name, nothing under it (and no temporary file).
+    assert _names(tmp_path) == ["a.nc", "b.nc.part", "b.nc.restart"]
     assert _dumped_step(restart_path(b_path)) == stop_step
-    with xr.open_datatree(b_path) as partial:
+    with xr.open_datatree(partial_path(b_path)) as partial:
         assert "status" not in partial.attrs
         assert partial["history"].ds["step"].values[-1] == stop_step
 
@@ -182,7 +183,8 @@ def test_resume_after_sigkill_is_bit_identical(tmp_path):
         pytest.skip("the run always finished before the restart dump could be seen")
 
     assert proc.returncode == -signal.SIGKILL
-    with xr.open_datatree(out) as partial:  # unfinished, readable
+    assert not out.exists()
+    with xr.open_datatree(partial_path(out)) as partial:  # unfinished, readable
         assert "status" not in partial.attrs
     dumped = _dumped_step(dump)
     assert dumped is not None and killed_at <= dumped < total  # killed mid-run
@@ -191,7 +193,7 @@ def test_resume_after_sigkill_is_bit_identical(tmp_path):
                              cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stdout + resumed.stderr
     assert "completed" in resumed.stdout
-    assert out.exists() and not dump.exists()
+    assert out.exists() and not dump.exists() and not partial_path(out).exists()
     with xr.open_datatree(tmp_path / "a.nc") as fa, xr.open_datatree(out) as fb:
         assert fb.attrs["steps"] == total
         assert "sphstudy run" in fb.attrs["history"] and "--resume" in fb.attrs["history"]
@@ -227,14 +229,14 @@ def _interrupted_dump(tmp_path: Path) -> Path:
 ])
 def test_restart_from_another_spec_is_refused(tmp_path, change):
     out = _interrupted_dump(tmp_path)
-    before, partial = restart_path(out).read_bytes(), out.read_bytes()
+    before, partial = restart_path(out).read_bytes(), partial_path(out).read_bytes()
     with pytest.raises(SpecError) as info:
         sphstudy.run(parse_spec(tiny_spec(**change)), out, resume=True)
     message = str(info.value)
     assert str(restart_path(out)) in message
     assert "different spec" in message and "without --resume" in message
     assert restart_path(out).read_bytes() == before  # the dump is kept as it was
-    assert out.read_bytes() == partial  # and so is the unfinished result
+    assert partial_path(out).read_bytes() == partial  # and so is the unfinished result
 
 
 def test_cli_refuses_restart_from_another_spec_with_a_message(tmp_path, spec_file, cli):
@@ -245,7 +247,7 @@ def test_cli_refuses_restart_from_another_spec_with_a_message(tmp_path, spec_fil
     assert "Traceback" not in result.output
     assert f"error: {other}: restart file {restart_path(out)} was made by a different spec" \
         in result.output
-    assert out.exists() and restart_path(out).exists()
+    assert partial_path(out).exists() and restart_path(out).exists()
 
 
 # --- (c) an unstable run still writes its result -------------------------------

@@ -6,6 +6,7 @@ import copy
 import json
 import math
 import pickle
+import time
 from typing import Any
 
 import pydantic
@@ -13,9 +14,10 @@ import pytest
 import yaml
 
 from sphstudy.spec.errors import SpecError, SpecProblems, from_validation_error
-from sphstudy.spec.loading import dump_spec, load_spec, parse_spec
+from sphstudy.spec.loading import (MAX_ALIAS_NODES, MAX_DEPTH, MAX_SPEC_BYTES, dump_spec, load_spec,
+                                   load_yaml, parse_spec)
 from sphstudy.schema import SCHEMA_MODELS, render_schemas, schemas, write_schemas
-from sphstudy.spec import MAX_PARTICLES, RunSpec
+from sphstudy.spec import MAX_GROUPS, MAX_PARTICLES, RunSpec
 from tiny_specs import drop, put
 
 SEED_YAML = """\
@@ -543,3 +545,134 @@ def test_max_particles_is_exposed_for_the_geometry_builder():
     assert MAX_PARTICLES == 200_000_000
     assert parse_spec(put(seed(), "particles.nparticles", MAX_PARTICLES)).particles.nparticles == MAX_PARTICLES
 
+
+# --- the fuzzed boundary (issue 13; tests/test_fuzz_specs.py) ---------------------
+
+
+def _yaml_problem(text: str) -> str:
+    """The one problem `load_yaml` finds in `text`, within the 2 s any input may take."""
+    start = time.perf_counter()
+    with pytest.raises(SpecError) as info:
+        load_yaml(text, "s.yaml")
+    assert time.perf_counter() - start < 2.0
+    (problem,) = info.value.problems
+    assert problem[0] == "" and info.value.source == "s.yaml"
+    return problem[1]
+
+
+def test_an_unknown_eos_beside_a_verification_block_is_the_error_reported():
+    data = put(put(copy.deepcopy(ONE_D), "verification", {"reference": "planar_impact"}),
+               "regions.target.eos", "steel")
+    assert problems_of(data) == {"regions.target.eos": "unknown eos 'steel' (known: 'cu')"}
+    parse_spec(put(data, "regions.target.eos", "cu"))  # and with it known, the spec is valid
+
+
+@pytest.mark.parametrize("character, shown", [("\x00", "#x0000"), ("\x07", "#x0007"),
+                                              ("\x1b", "#x001b"), ("\x7f", "#x007f"),
+                                              ("\ufffe", "#xfffe")])
+def test_control_characters_are_spec_errors_at_their_line_and_column(tmp_path, character, shown):
+    path = tmp_path / "s.yaml"
+    path.write_text(f"dimension: 1\ntitle: a{character}b\n", encoding="utf-8")
+    with pytest.raises(SpecError) as info:
+        load_spec(path)
+    assert str(info.value) == (f"{path}: invalid YAML at line 2, column 9: character {shown} "
+                               "is not allowed (special characters are not allowed)")
+
+
+def test_invalid_utf8_is_a_spec_error_at_its_byte_line_and_column(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_bytes(b"dimension: 1\ntitle: \xff\xfe\n")
+    with pytest.raises(SpecError, match=r"not UTF-8 text \(invalid start byte at byte 20, "
+                                        r"line 2, column 8\)"):
+        load_spec(path)
+
+
+@pytest.mark.parametrize("text", [
+    "a: " + "[" * 5000 + "]" * 5000,
+    "a: " + "[" * 100_000 + "]" * 100_000,
+    "a: " + "{b: " * 5000 + "1" + "}" * 5000,
+    "".join("  " * i + f"k{i}:\n" for i in range(5000)),
+    "a:\n " + "- " * 5000 + "1\n",
+], ids=["flow lists 5000", "flow lists 100000", "flow mappings 5000", "block mappings 5000",
+        "block lists 5000"])
+def test_deep_nesting_is_refused_quickly_at_its_line_and_column(text):
+    problem = _yaml_problem(text)
+    assert problem.startswith("invalid YAML at line ")
+    assert f"nesting deeper than {MAX_DEPTH} levels of mappings and lists" in problem
+
+
+def test_nesting_of_64_levels_is_read():
+    assert load_yaml("[" * (MAX_DEPTH - 1) + "1" + "]" * (MAX_DEPTH - 1))  # the top level is one
+
+
+@pytest.mark.parametrize("text, reason", [
+    ("a0: &a0 [1]\n" + "".join(f"a{i}: &a{i} [*a{i - 1}]\n" for i in range(1, 100)),
+     "nesting deeper than 64"),
+    ("a0: &a0 {x: 1}\n" + "".join(f"a{i}: &a{i} {{<<: *a{i - 1}, y{i}: 1}}\n"
+                                   for i in range(1, 2000)), "nesting deeper than 64"),
+    ("a: &a [1, *a]\n", "alias *a lies inside the collection it names"),
+    ("a: &a {b: *a}\n", "alias *a lies inside the collection it names"),
+    ("a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n" + "".join(
+        f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 10)}]\n" for i in range(1, 9)),
+     f"more than the limit of {MAX_ALIAS_NODES}"),
+], ids=["alias chain", "merge chain", "recursive list", "recursive mapping", "billion laughs"])
+def test_aliases_may_not_nest_deeper_recurse_or_explode(text, reason):
+    assert reason in _yaml_problem(text)
+
+
+@pytest.mark.parametrize("text, reason", [
+    ("a: !!bool maybe\n", "invalid YAML value 'maybe' for !!bool"),
+    ("a: !!int ''\n", "invalid YAML value '' for !!int"),
+    ("a: !!float ''\n", "invalid YAML value '' for !!float"),
+    ("a: !!timestamp x\n", "invalid YAML value 'x' for !!timestamp"),
+    ("a: 0x" + "f" * 300 + "\n", "integer beyond the range of a float"),
+    ("a: " + "1" * 400 + "\n", "integer beyond the range of a float"),
+    ("a: 1" + "0" * 5000 + "\n", "for !!int (Exceeds the limit (4300 digits)"),
+])
+def test_scalars_their_tag_does_not_fit_are_spec_errors_at_their_line(text, reason):
+    problem = _yaml_problem(text)
+    assert problem.startswith("invalid YAML at line 1, column 4: ") and reason in problem
+
+
+@pytest.mark.parametrize("name, reason", [
+    ("/dev/zero", "is not a regular file"),
+    ("spec\x00.yaml", "not a usable file name"),
+    ("\ud800.yaml", "not a usable file name"),
+])
+def test_paths_that_are_not_spec_files_are_spec_errors(tmp_path, name, reason):
+    with pytest.raises(SpecError, match=reason):
+        load_spec(tmp_path / name)
+
+
+def test_a_file_larger_than_a_spec_is_not_read(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("# " + "x" * MAX_SPEC_BYTES + "\n")
+    with pytest.raises(SpecError, match=f"larger than {MAX_SPEC_BYTES} bytes"):
+        load_spec(path)
+
+
+@pytest.mark.parametrize("path, value", [("regions.target.priority", 2**63),
+                                         ("particles.seed", 2**64),
+                                         ("control.max_steps", 10**300)])
+def test_spec_integers_fit_in_64_bits(path, value):
+    assert "less than or equal to 9223372036854775807" in problems_of(
+        put(copy.deepcopy(ONE_D), path, value))[path]
+
+
+def test_groups_are_at_most_max_groups():
+    """The coupling table a study hashes has MAX_GROUPS^2 weights at most (2000 groups:
+    3 s to hash)."""
+    data = copy.deepcopy(ONE_D)
+    box = data["regions"].pop("target")
+    for k in range(MAX_GROUPS + 1):
+        data["regions"][f"r{k}"] = put(copy.deepcopy(box), "shape.lower", [0.02 * (k + 1)])
+        put(data["regions"][f"r{k}"], "shape.upper", [0.02 * (k + 2)])
+    data["groups"] = {f"g{k}": [f"r{k}"] for k in range(MAX_GROUPS + 1)}
+    assert "at most 100 items" in problems_of(data)["groups"]
+    del data["groups"]["g0"]
+    parse_spec(data)
+
+
+def test_the_schema_gives_the_particle_count_its_maximum():
+    nparticles = RunSpec.model_json_schema()["$defs"]["Particles"]["properties"]["nparticles"]
+    assert nparticles["anyOf"][0]["maximum"] == MAX_PARTICLES

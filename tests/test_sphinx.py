@@ -1,16 +1,30 @@
-"""The SPHINX deck importer: the reference deck, malformed decks, and the YAML it writes."""
+"""The SPHINX deck importer: the reference and layout-variants decks (the second built and
+run), malformed decks, inputs the fuzz tests found, and the YAML it writes."""
 
 from __future__ import annotations
 
+import re
+import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from sphstudy.io import sphinx
+from sphstudy.io.sphinx import (
+    NO_COUNTERPART,
+    WARNINGS,
+    import_deck,
+    import_file,
+    render_spec_yaml,
+)
 from sphstudy.spec.errors import SpecError
 from sphstudy.spec.loading import load_spec, load_yaml, parse_spec
-from sphstudy.io.sphinx import NO_COUNTERPART, import_deck, import_file, render_spec_yaml
 
-REFERENCE = Path(__file__).resolve().parent / "data" / "disconnect_factor.sphinx"
+DATA = Path(__file__).resolve().parent / "data"
+REFERENCE = DATA / "disconnect_factor.sphinx"
+LAYOUT = DATA / "layout_variants.sphinx"
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "sphinx-import.md"
 SEED_SCENE = Path(__file__).resolve().parents[1] / "studies" / "seed_scene.yaml"
 
 #: The no-counterpart keywords of the reference deck, in deck order (read off the deck;
@@ -64,8 +78,10 @@ def test_reference_deck_validates_and_warns_exactly_the_no_counterpart_keywords(
     data, warnings = reference
     parse_spec(data)
     assert [w.split(": ")[1] for w in warnings] == REFERENCE_WARNED
-    assert all(w.startswith("line ") and w.endswith("; ignored") for w in warnings)
-    assert warnings[7] == "line 53: graphics: no counterpart (graphics are not part of a run spec); ignored"
+    assert all(w.startswith("[no-counterpart] line ") and w.endswith("; ignored")
+               for w in warnings)
+    assert warnings[7] == ("[no-counterpart] line 53: graphics: no counterpart (graphics are "
+                           "not part of a run spec); ignored")
     assert "not defined by the report" in warnings[-1]
 
 
@@ -140,6 +156,80 @@ def test_import_file(tmp_path):
     assert info.value.source == str(tmp_path / "missing.sphinx")
 
 
+# --- the layout-variants deck ------------------------------------------------
+
+#: The names of the layout deck's warnings, in deck order.
+LAYOUT_WARNED = ["damage-failure-from-pmin", "weighting-stress-only", "no-counterpart",
+                 "no-counterpart"]
+
+
+def _warning_names(warnings: list[str]) -> list[str]:
+    return [re.match(r"\[([a-z0-9-]+)\] line \d+: ", w).group(1) for w in warnings]
+
+
+@pytest.fixture(scope="module")
+def layout():
+    return import_file(LAYOUT)
+
+
+def test_layout_deck_imports_as_written(layout):
+    spec, warnings = layout
+    assert _warning_names(warnings) == LAYOUT_WARNED
+    assert warnings[0] == (
+        "[damage-failure-from-pmin] line 17: disconnect_damage TRUE names no failure model: "
+        "coupling.failure is pmin (a particle whose pressure reaches its EOS's pmin is "
+        "failed), from the pmin of eos al -6.e9")
+    assert "w = -0.5" in warnings[1] and "every_term" in warnings[1]
+    assert list(spec.regions) == ["front", "back", "impactor"]
+    assert spec.groups == {"flyer": ["impactor"], "target": ["front", "back"]}
+    assert spec.materials.eos["cu"].pmin == 0 and spec.materials.eos["al"].pmin == -6e9
+    assert spec.regions["front"].strength == "al_s" and spec.regions["back"].strength is None
+    assert spec.regions["back"].density == 8.93  # a comment between keyword and value
+    assert spec.regions["impactor"].transforms[0].translate == [-0.1, 0.2, 0.0]
+    coupling = spec.coupling
+    assert coupling.disconnect_objects and coupling.disconnect_damage
+    assert coupling.failure == "pmin" and coupling.weighting == "stress_only"
+    assert [(f.groups, f.factor) for f in coupling.factors] == [(["target", "flyer"], 1.5)]
+    assert spec.output.snapshots.variables == ["pressure", "damage"]  # damage: needs failure
+    assert spec.control.max_steps == 20 and spec.title == "layout variants 01"
+
+
+def test_layout_deck_couples_one_group_as_one_body(layout):
+    from solver.coupling import pair_weight
+    from sphstudy.runner.scene import build_scene
+
+    scene = build_scene(layout[0])
+    regions = [scene.region_names.index(name) for name in ("front", "back", "impactor")]
+    front, back, impactor = (np.unique(scene.group[scene.state.mat == k]) for k in regions)
+    target, flyer = scene.group_names.index("target"), scene.group_names.index("flyer")
+    assert front.tolist() == back.tolist() == [target] and impactor.tolist() == [flyer]
+    weights = scene.coupling.weights
+    assert weights[target, target] == weights[flyer, flyer] == 1.0
+    assert weights[target, flyer] == weights[flyer, target] == 1.0 - 1.5
+    assert scene.coupling.objects and scene.coupling.cut_damaged
+    # The pair weight the solver applies, in tension and not failed: 1 within the target
+    # (front with back), the deck's 1 - f across the groups.
+    assert pair_weight(True, target, target, weights, True, False) == 1.0
+    assert pair_weight(True, target, flyer, weights, True, False) == -0.5
+    assert pair_weight(False, target, flyer, weights, True, False) == 1.0
+
+
+def test_layout_deck_runs(layout):
+    from sphstudy.runner import run
+
+    tree = run(layout[0])
+    assert tree.attrs["status"] == "completed" and tree.attrs["steps"] == 20
+    assert tree["snapshots"]["damage"].shape[1] == tree.attrs["nparticles"]
+
+
+def test_every_warning_is_named_and_documented(reference, layout):
+    names = set(_warning_names(reference[1]) + _warning_names(layout[1]))
+    assert names <= set(WARNINGS)
+    docs = DOCS.read_text(encoding="utf-8")
+    for name in WARNINGS:
+        assert f"`{name}`" in sphinx.__doc__ and f"`{name}`" in docs, name
+
+
 # --- translations beyond the reference deck ----------------------------------
 
 
@@ -183,10 +273,10 @@ def test_strength_false_makes_fluids_with_a_warning():
     assert "strength" not in data["regions"]["plate"]
     assert data["materials"]["strength"]["al_s"]["yield"] == 2.75e9
     assert warnings == [
-        "line 8: strength_material: ignored because strength is FALSE (line 15); "
-        "region plate is a fluid",
-        "line 19: debug_global: no counterpart (SPHINX debugging switches are not part of a "
-        "run spec); ignored",
+        ("[strength-off] line 8: strength_material: ignored because strength is FALSE "
+         "(line 15); region plate is a fluid"),
+        ("[no-counterpart] line 19: debug_global: no counterpart (SPHINX debugging switches "
+         "are not part of a run spec); ignored"),
     ]
     parse_spec(data)
 
@@ -194,6 +284,106 @@ def test_strength_false_makes_fluids_with_a_warning():
 def test_no_counterpart_table_covers_the_brief():
     for keyword in ("graphics", "step_print_delta", "heff_fsteps", "nparticle_mult", "debug_*"):
         assert keyword in NO_COUNTERPART
+
+
+def test_damage_disconnects_take_the_pmin_failure_of_the_eos():
+    deck = _base("disconnect_damage TRUE;",
+                 replace={12: "c0 5.24e5; s 1.55; gamma0 2.10; solid_density 2.7; pmin -1.e9;"})
+    data, warnings = import_deck(deck)
+    assert data["coupling"] == {"disconnect_damage": True, "failure": "pmin"}
+    assert warnings == [(
+        "[damage-failure-from-pmin] line 15: disconnect_damage TRUE names no failure model: "
+        "coupling.failure is pmin (a particle whose pressure reaches its EOS's pmin is "
+        "failed), from the pmin of eos al -1.e9")]
+    assert parse_spec(data).coupling.failure == "pmin"
+    # FALSE asks for nothing, and is carried over as written.
+    data, warnings = import_deck(_base("disconnect_damage FALSE;"))
+    assert data["coupling"] == {"disconnect_damage": False} and warnings == []
+
+
+def test_factor_outside_unit_interval_warns_of_the_weighting():
+    deck = _base("disconnect_objects TRUE; " + DISK, "group a plate; group c disk;",
+                 "disconnect_factor -0.5 a c;")
+    data, warnings = import_deck(deck)
+    assert data["coupling"]["factors"] == [{"groups": ["a", "c"], "factor": -0.5}]
+    assert _warning_names(warnings) == ["weighting-stress-only"]
+    assert warnings[0].startswith("[weighting-stress-only] line 17: disconnect_factor -0.5 "
+                                  "is outside [0, 1]: it runs under coupling.weighting "
+                                  "stress_only (w = 1.5 ")
+
+
+# --- inputs the fuzz tests (tests/test_fuzz_decks.py) found -------------------
+
+
+def test_a_long_word_of_digits_is_refused_quickly():
+    """The number pattern once split a run of digits every possible way: 20 000 digits
+    and a letter took 9 s to refuse."""
+    start = time.perf_counter()
+    with pytest.raises(SpecError, match="expected a number") as info:
+        import_deck(_base(replace={5: "    density " + "1" * 20000 + "x;"}))
+    assert time.perf_counter() - start < 0.5
+    assert info.value.problems[0][0] == "line 5, column 13"
+
+
+def test_a_deck_without_its_required_statements_is_refused_at_its_end():
+    """Each field a deck must set is reported just past the last token (it was a bare
+    field path, without a line), naming the statement that sets it."""
+    with pytest.raises(SpecError) as info:
+        import_deck("")
+    assert [path for path, _ in info.value.problems] == ["line 1, column 1"] * 5
+    assert [reason for _, reason in info.value.problems] == [
+        "dimension: Field required (the deck has no dimension D)",
+        ("materials: Field required (the deck has no eos_parameters MODEL NAME { ... } "
+         "end_eos;)"),
+        "regions: Field required (the deck has no create_region NAME { ... } end_region;)",
+        "particles: Field required (the deck has no nparticles N)",
+        "control: Field required (the deck has no max_time T)",
+    ]
+    with pytest.raises(SpecError) as info:
+        import_deck(_base(replace={3: "// nparticles 400;"}))
+    assert info.value.problems == [
+        ("line 14, column 9", "particles: Field required (the deck has no nparticles N)")]
+
+
+@pytest.mark.parametrize("character, line, column", [
+    ("\x00", 2, 12), ("\x1b", 2, 12), ("\x1c", 2, 12), ("\x7f", 2, 12), ("\x85", 2, 12)],
+    ids=["NUL", "ESC", "FS (whitespace to Python)", "DEL", "NEL"])
+def test_a_control_character_is_refused_at_its_line(character, line, column):
+    deck = BASE.replace("max_time 1.e-5;", f"max_time 1.{character}e-5;")
+    with pytest.raises(SpecError) as info:
+        import_deck(deck, "bin.sphinx")
+    assert info.value.problems == [
+        (f"line {line}, column {column}", (f"control character U+{ord(character):04X}: a "
+                                           "deck is text (is this a binary file?)"))]
+    # in a comment too: a deck is text throughout
+    with pytest.raises(SpecError, match="control character U\\+0000"):
+        import_deck("/* \x00 */\n" + BASE)
+
+
+@pytest.mark.parametrize("variant", ["CR LF", "CR", "byte-order mark"])
+def test_windows_and_old_mac_line_ends_and_a_byte_order_mark(variant, layout, tmp_path):
+    """A `//` comment ended only at LF, so with lone CR line ends it swallowed the rest
+    of the deck, and a leading byte-order mark was read as a statement."""
+    text = LAYOUT.read_text(encoding="utf-8")
+    text = {"CR LF": text.replace("\n", "\r\n"), "CR": text.replace("\n", "\r"),
+            "byte-order mark": "\ufeff" + text}[variant]
+    deck = tmp_path / "deck.sphinx"
+    deck.write_bytes(text.encode("utf-8"))
+    assert import_file(deck) == layout
+    deck.write_bytes(text.replace("density 2.7; velocity", "density abc; velocity")
+                     .encode("utf-8"))
+    with pytest.raises(SpecError) as info:
+        import_file(deck)
+    assert info.value.problems == [("line 25, column 34", "density: expected a number, got 'abc'")]
+
+
+def test_a_deck_that_is_not_utf8_is_refused_naming_the_file(tmp_path):
+    deck = tmp_path / "latin1.sphinx"
+    deck.write_bytes(BASE.replace("plate", "pl\xe4te").encode("latin-1"))
+    with pytest.raises(SpecError, match="not UTF-8") as info:
+        import_file(deck)
+    assert info.value.source == str(deck)
+    assert re.search(r"line 4, column \d+", str(info.value)), str(info.value)
 
 
 # --- malformed decks ---------------------------------------------------------
@@ -266,6 +456,8 @@ MALFORMED = {
         "disconnect_objects TRUE; " + DISK, "group a plate; group c disk;",
         "disconnect_factor 0.5 a c; disconnect_factor 0.2 c a;"), 1, 17, 50,
         "groups ['a', 'c'] already have a factor"),
+    "disconnect_damage without a pmin": (_base("disconnect_damage TRUE;"), 1, 15, 19,
+                                         "damage disconnects need a failure model"),
     "disconnects with one group": (_base("disconnect_objects TRUE;", "group a plate;"), 1, 15,
                                    20, "group disconnects need at least two groups"),
     "region in two groups": (_base("group a plate;", "group b plate;"), 1, 16, 7,
@@ -326,16 +518,16 @@ def test_spec_problems_come_after_the_deck_problems_at_their_statements():
         import_deck(_base("cylindrical TRUE;", "frobnicate;"))
     assert [path for path, _ in info.value.problems] == ["line 16, column 1"]
     # A clean deck: every spec problem at the statement its field came from, in deck order;
-    # a field the deck never sets keeps its field path (first).
+    # a field the deck never sets just past its last token, naming the statement it needs.
     with pytest.raises(SpecError) as info:
         import_deck(_base("cylindrical TRUE;", replace={1: "", 3: "nparticles 0;"}), "d.sphinx")
     assert info.value.problems == [
-        ("dimension", "Field required"),
         ("line 3, column 12", "particles.nparticles: Input should be greater than 0"),
         ("line 15, column 13",
          "cylindrical: axisymmetric (cylindrical) runs are not supported yet"),
+        ("line 15, column 18", "dimension: Field required (the deck has no dimension D)"),
     ]
-    assert info.value.lines()[1] == ("d.sphinx: line 3, column 12: particles.nparticles: "
+    assert info.value.lines()[0] == ("d.sphinx: line 3, column 12: particles.nparticles: "
                                      "Input should be greater than 0")
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"

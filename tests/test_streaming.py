@@ -26,7 +26,7 @@ import pytest
 import xarray as xr
 
 import sphstudy
-from sphstudy.runner import restart_path
+from sphstudy.runner import partial_path, restart_path
 from sphstudy.spec.errors import SpecError
 from sphstudy.spec.loading import parse_spec
 from test_restart import SPHSTUDY, WALL_CLOCK_VARIABLES, _assert_same_result
@@ -155,7 +155,7 @@ def test_a_dump_that_runs_code_when_unpickled_is_refused(tmp_path, spec_file, cl
     with pytest.raises(SpecError, match="has an unknown format"):
         sphstudy.run(spec, out, resume=True)
     assert not marker.exists()
-    assert not out.exists()  # refused before anything was run or written
+    assert not out.exists() and not partial_path(out).exists()  # refused before anything ran
 
 
 # --- a run killed at a random moment ---------------------------------------------------------
@@ -221,17 +221,16 @@ def test_run_killed_at_a_random_moment_leaves_a_readable_file_and_resumes(tmp_pa
         time.sleep(delay)
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=60)
-        with netCDF4.Dataset(out) as ds:
-            finished = "status" in ds.ncattrs()  # killed on its way out, or not at all
+        finished = out.exists()  # killed on its way out, or not at all
         if proc.returncode == -signal.SIGKILL and not finished:
             break
-        out.unlink()
-        restart_path(out).unlink(missing_ok=True)
+        for path in (out, partial_path(out), restart_path(out)):
+            path.unlink(missing_ok=True)
     else:
         pytest.skip("the run always finished before it could be killed")
 
-    counts = _assert_complete(out)
-    with xr.open_datatree(out) as partial:
+    counts = _assert_complete(partial_path(out))
+    with xr.open_datatree(partial_path(out)) as partial:
         assert "status" not in partial.attrs
         _assert_prefix(partial, a)
     assert counts["/history"] < a["history"].ds.sizes["time"], f"killed after {delay:.3f} s"
@@ -245,3 +244,34 @@ def test_run_killed_at_a_random_moment_leaves_a_readable_file_and_resumes(tmp_pa
         assert b.attrs["status"] == "completed"
         _assert_same_result(a, b)
     a.close()
+
+
+@pytest.mark.parametrize("change", ["shape", "dtype", "region index", "mass"])
+def test_a_dump_whose_arrays_do_not_fit_the_scene_is_refused(tmp_path, change):
+    """A crafted dump with its spec's JSON but arrays the compiled solver would index out of
+    bounds (a region index past the material table, a shorter position array) is refused."""
+    spec = parse_spec(tiny_spec())
+    out = tmp_path / "b.nc"
+
+    def stop(state, max_time):
+        if state.step == 20:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        sphstudy.run(spec, out, progress=stop)
+    with np.load(restart_path(out), allow_pickle=False) as dump:
+        data = {k: dump[k] for k in dump.files}
+    if change == "shape":
+        data["state.x"] = data["state.x"][:-1]
+    elif change == "dtype":
+        data["state.mat"] = data["state.mat"].astype(np.float64)
+    elif change == "region index":
+        data["state.mat"] = np.full_like(data["state.mat"], 1000)
+    else:
+        data["state.m"] = 2.0 * data["state.m"]
+    with open(restart_path(out), "wb") as fh:
+        np.savez(fh, **data)
+    reason = "does not hold the particles" if change in ("region index", "mass") \
+        else "has an unknown format"
+    with pytest.raises(SpecError, match=reason):
+        sphstudy.run(spec, out, resume=True)

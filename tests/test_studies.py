@@ -2,15 +2,19 @@
 is the deck's scene (docs/model.md section 8) and conserves momentum and energy."""
 
 import json
+import pickle
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 import sphstudy
 from sphstudy.runner.scene import build_scene
 from sphstudy.fit import load_fit
-from sphstudy.study import load_study
+from sphstudy.spec import SpecError
+from sphstudy.study import MAX_CASES, TooManyCases, load_study
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 def _kind(path):
@@ -103,3 +107,116 @@ def test_seed_scene_conserves_momentum_and_energy(seed):
     np.testing.assert_array_equal(h.total_mass.values, h.total_mass.values[0])
     # the projectile has hit: kinetic energy went into internal energy
     assert h.internal_energy.values[-1] > 0.05 * e[0]
+
+
+# --- the fuzzed boundary (issue 13; tests/test_fuzz_specs.py) ---------------------
+
+PLANAR = STUDIES / "planar_al_al.yaml"
+
+
+def _study(tmp_path, axes, **more):
+    """A study over `studies/planar_al_al.yaml` (900 particles) written to tmp_path."""
+    path = tmp_path / "study.yaml"
+    path.write_text(yaml.safe_dump({"base": str(PLANAR), "axes": axes, **more}))
+    return path
+
+
+def _refused(path, **options):
+    """The SpecError loading `path` raises, within the 2 s any input may take."""
+    start = time.perf_counter()
+    with pytest.raises(SpecError) as info:
+        load_study(path, **options)
+    assert time.perf_counter() - start < 2.0
+    return info.value
+
+
+def _max_time_axis(num):
+    return [{"field": "control.max_time", "linspace": {"start": 1e-6, "stop": 2e-6, "num": num}}]
+
+
+def test_more_cases_than_the_caller_allows_are_counted_not_made(tmp_path):
+    path = _study(tmp_path, _max_time_axis(12_345))
+    error = _refused(path, max_cases=10_000)
+    assert isinstance(error, TooManyCases) and error.count == 12_345
+    assert str(error) == f"{path}: axes: the axes give 12345 cases, more than the limit of 10000"
+
+
+@pytest.mark.parametrize("options", [{}, {"max_cases": 10_000}, {"max_cases": 10**13}])
+def test_more_cases_than_any_study_may_have_are_refused_whatever_the_caller_allows(tmp_path,
+                                                                                   options):
+    """A plain SpecError, not a TooManyCases: no confirmation makes it runnable."""
+    error = _refused(_study(tmp_path, _max_time_axis(10**12)), **options)
+    assert not isinstance(error, TooManyCases)
+    assert error.problems == [("axes", "the axes give 1.0e+12 cases, more than the limit of "
+                                       f"{MAX_CASES} cases a study may have")]
+
+
+def test_the_count_is_the_product_of_the_axes_and_the_named_cases(tmp_path):
+    axes = [{"field": f, "linspace": {"start": 1.0, "stop": 2.0, "num": 100}}
+            for f in ("control.max_time", "regions.flyer.density", "regions.target.density")]
+    assert _refused(_study(tmp_path, axes), max_cases=10).count == 10**6
+    cases = [{"name": "a"}, {"name": "b"}, {"name": "c"}]
+    axes = [{"field": "control.max_time", "values": [1e-6, 2e-6]}]
+    assert _refused(_study(tmp_path, axes, cases=cases), max_cases=5).count == 6
+    assert len(load_study(tmp_path / "study.yaml", max_cases=6).cases) == 6
+
+
+def test_too_many_cases_pickles_with_its_count():
+    error = pickle.loads(pickle.dumps(TooManyCases(10**12, 10_000, "s.yaml")))
+    assert (error.count, error.limit, error.source) == (10**12, 10_000, "s.yaml")
+    assert error.problems == [("axes", "the axes give 1.0e+12 cases, more than the limit of 10000")]
+
+
+def test_a_range_wider_than_a_float_is_refused(tmp_path):
+    path = _study(tmp_path, [{"field": "control.max_time",
+                              "linspace": {"start": -1e308, "stop": 1e308, "num": 3}}])
+    assert "stop - start is not a finite number" in str(_refused(path))
+
+
+def test_a_list_another_field_made_is_a_spec_error_of_the_case(tmp_path):
+    cases = [{"name": "a", "set": {"regions.flyer.velocity": []}}]
+    path = _study(tmp_path, [{"field": "regions.flyer.velocity.0", "values": [1e5]}], cases=cases)
+    assert ("regions.flyer.velocity.0", "case case=a, regions.flyer.velocity.0=100000.0: cannot "
+            "be set: regions.flyer.velocity is a list of 0 items, which has no item 0"
+            ) in _refused(path).problems
+
+
+@pytest.mark.parametrize("field", ["regions.flyer.velocity.\u00b2", "regions.flyer.velocity.--1",
+                                   "regions.flyer.velocity." + "9" * 5000])
+def test_field_paths_with_odd_digits_are_spec_errors(tmp_path, field):
+    path = _study(tmp_path, [{"field": field, "values": [1e5]}])
+    assert "is not an index of regions.flyer.velocity" in str(_refused(path))
+
+
+@pytest.mark.parametrize("value, reason", [("!!set {pressure: null}", "set is not a spec value"),
+                                           ("!!binary aGVsbG8=", "bytes is not a spec value"),
+                                           ("2020-01-01", "date is not a spec value"),
+                                           ("{1: 2}", "a key must be a string, not int")])
+def test_study_values_must_be_what_json_holds(tmp_path, value, reason):
+    """Cases go to workers and into datasets as JSON."""
+    path = tmp_path / "study.yaml"
+    path.write_text(f"base: {PLANAR}\naxes:\n  - field: title\n    values: [x, {value}]\n")
+    assert any(p.startswith("axes.0.values.1") and reason in r for p, r in _refused(path).problems)
+
+
+def test_a_base_file_must_hold_what_json_holds(tmp_path):
+    """A title of bytes is a valid run spec (pydantic decodes it), not a valid base."""
+    base = tmp_path / "base.yaml"
+    base.write_text(PLANAR.read_text().replace("title: planar impact Al on Al, 1 km/s, hydro",
+                                               "title: !!binary aGVsbG8="))
+    path = tmp_path / "study.yaml"
+    path.write_text(yaml.safe_dump({"base": "base.yaml",
+                                    "axes": [{"field": "control.max_time", "values": [1e-6]}]}))
+    assert _refused(path).problems == [("base: " + str(base) + ": title",
+                                        "bytes is not a spec value (use a string, number, "
+                                        "list or mapping)")]
+
+
+@pytest.mark.parametrize("base, reason", [("/dev/zero", "is not a regular file"),
+                                          ("planar\x00.yaml", "not a usable file name"),
+                                          ("missing.yaml", "file not found")])
+def test_a_base_that_is_no_run_spec_file_is_an_error_of_the_study(tmp_path, base, reason):
+    path = tmp_path / "study.yaml"
+    path.write_text(yaml.safe_dump({"base": base, "axes": [{"field": "title", "values": ["x"]}]}))
+    (problem,) = _refused(path).problems
+    assert problem[0] == "base" and reason in problem[1]

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..spec import RunSpec, SpecError
-from ..spec.loading import load_yaml, parse_spec, read_text, validate_mapping
+from ..spec.loading import load_yaml, not_a_regular_file, parse_spec, read_text, validate_mapping
 from ..study.expand import (Dimension, field_path_problem, load_base, set_field, split_path, case_key,
                             expand_study)
 from ..study.spec import StudySpec
@@ -126,7 +126,7 @@ def _check_parameters(base: dict[str, Any], parameters: list[FitParameter]) -> l
             problems.append((f"parameters.{i}.field", f"{p.field}: {reason}"))
     if problems:
         return problems
-    middle = [(p.lo + p.hi) / 2 for p in parameters]
+    middle = [p.lo + p.width / 2 for p in parameters]  # (lo + hi) / 2 may overflow
     for i, p in enumerate(parameters):
         keys = {}
         for label, value in (("lower bound", p.lo), ("upper bound", p.hi), ("middle", middle[i])):
@@ -178,6 +178,10 @@ def _reference_points(spec: FitSpec, base_dir: Path, source: str | None
 def _file_series(spec: FitSpec, base_dir: Path, system: str, problems: list) -> Series | None:
     ref = spec.reference
     path = base_dir / ref.file
+    reason = not_a_regular_file(path, "record")
+    if reason is not None:  # /dev/stdin would block, /dev/zero never end
+        problems.append(("reference.file", f"{path}: {reason}"))
+        return None
     columns, found = read_record(path, ref.time, ref.value)
     problems += found
     if found:

@@ -10,6 +10,7 @@ netCDF file), the ``objective`` (which recorded series, which norm and scale) an
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -43,6 +44,9 @@ class Parameter(_Model):
         if not lo < hi:
             raise SpecProblems([(("bounds",), f"empty or reversed bounds [{lo:g}, {hi:g}]: "
                                  "give [lo, hi] with lo < hi")])
+        if not math.isfinite(hi - lo):  # the search steps across the width
+            raise SpecProblems([(("bounds",), f"bounds [{lo:g}, {hi:g}] are too far apart: "
+                                 "their width is not a finite number")])
         return self
 
 

@@ -1,9 +1,10 @@
 """Import SPHINX input decks (the seed report's format) into run specs.
 
 `import_deck(text)` reads a deck, validates what it means (`parse_spec`) and returns the
-run-spec dict plus one warning per statement that has no counterpart in a run spec;
-`import_file(path)` does the same for a file and returns the `RunSpec`;
-`render_spec_yaml` writes what `sphstudy import-sphinx DECK -o SPEC.yaml` gives a user.
+run-spec dict plus one named warning per statement that has no counterpart in a run spec
+or for which the importer had to decide something; `import_file(path)` does the same for
+a file and returns the `RunSpec`; `render_spec_yaml` writes what
+`sphstudy import-sphinx DECK -o SPEC.yaml` gives a user.
 
 Syntax read here: `/* block */` and `// line` comments; the whole deck may be
 wrapped in `{ ... }`; statements are `keyword args... ;`; three kinds of block,
@@ -13,8 +14,13 @@ each closed by `}` and its own end statement::
     strength_parameters MODEL NAME { stmts } end_strength;
     eos_parameters MODEL NAME { stmts } end_eos;
 
+Statements may share a line and may run over several; a block may sit on one line.
+Lines end in LF, CR LF or CR; a leading byte-order mark is dropped.
 Booleans are `TRUE`/`FALSE` (any case); numbers are C/Fortran style (`200.0e-06`,
-`5.24e5`, `0.`, `-3.`).
+`5.24e5`, `0.`, `-3.`), in ASCII digits: `nan`, `inf` and literals beyond a double
+(`1e400`) are errors. A deck is UTF-8 text: a byte that is not UTF-8 (`import_file`,
+through `read_text`) or a control character other than tab, line feed, vertical tab,
+form feed and carriage return is an error at its line and column.
 
 Every error is a `SpecError` whose path is `line L, column C` (1-based). Errors come
 in three stages, each reported only if the one before found nothing:
@@ -31,12 +37,29 @@ in three stages, each reported only if the one before found nothing:
    are not repeated here. Each problem is reported at the deck token its field came
    from, its reason prefixed with the field path (`line 16, column 25:
    coupling.factors.0.groups.1: unknown group 'a2' ...`); a field the deck never sets
-   (a missing `dimension`) keeps its field path. No statement is silently dropped:
-   what is not translated is an error, or a warning if it is in `NO_COUNTERPART`.
+   (a missing `dimension`) is reported just past the deck's last token, naming the
+   statement that sets it. No statement is silently dropped: what is not translated is
+   an error or a named warning.
+
+Each warning is `[NAME] line L: text`; `WARNINGS` maps every NAME to its meaning:
+
+- `no-counterpart`: the keyword has no counterpart in a run spec (`NO_COUNTERPART`
+  says why); the statement is ignored.
+- `strength-off`: `strength FALSE`, so a region's `strength_material` /
+  `strength_model` is ignored and the region is a fluid.
+- `probe-variables-unused`: `probe_dump_variables` in a deck without probes; ignored.
+- `damage-failure-from-pmin`: `disconnect_damage TRUE` names no failure model (a deck
+  cannot); `coupling.failure: pmin` is chosen, the failure SPHINX's EOS cutoff implies
+  (a particle whose pressure reaches its EOS's negative `pmin` is failed). Without an
+  EOS with a negative `pmin` the statement is an error.
+- `weighting-stress-only`: a disconnect factor outside [0, 1] runs under the spec's
+  default `coupling.weighting: stress_only` (w on the stress force and its work only),
+  not on every pair term as SPHINX is taken to do (`every_term`).
 
 The translation rules a reader of a deck may not guess are in docs/choices.md ("SPHINX
-decks"). The dict is built in the spec's field order, with only the fields the deck sets
-(plus `units`), so that its YAML reads like a hand-written spec.
+decks"), the warnings and the test decks in docs/sphinx-import.md. The dict is built in
+the spec's field order, with only the fields the deck sets (plus `units`), so that its
+YAML reads like a hand-written spec.
 """
 
 from __future__ import annotations
@@ -54,7 +77,7 @@ import yaml
 from ..spec import RunSpec, SpecError
 from ..spec.loading import SpecDumper, parse_spec, read_text
 
-__all__ = ["NO_COUNTERPART", "import_deck", "import_file", "render_spec_yaml"]
+__all__ = ["NO_COUNTERPART", "WARNINGS", "import_deck", "import_file", "render_spec_yaml"]
 
 #: `history_dump_deltat` below this fraction of `max_time` means "every step" (0).
 #: The reference deck asks for 1e-12 s in a 2e-4 s run (5e-9 of it); 1e-6 of the
@@ -87,12 +110,27 @@ NO_COUNTERPART: dict[str, str] = {
     "nparticle_mult": _UNDEFINED,
 }
 
+#: The name of every warning (`[NAME] line L: ...`) and what it means; see the docstring.
+WARNINGS: dict[str, str] = {
+    "no-counterpart": "the keyword has no counterpart in a run spec; the statement is ignored",
+    "strength-off": "strength FALSE: the region's strength material is ignored (a fluid)",
+    "probe-variables-unused": "probe_dump_variables in a deck without probes; ignored",
+    "damage-failure-from-pmin": "disconnect_damage TRUE names no failure model: "
+    "coupling.failure pmin is chosen, from the EOS pmin",
+    "weighting-stress-only": "a disconnect factor outside [0, 1] runs under "
+    "coupling.weighting stress_only, not on every pair term",
+}
+
 _REGION_KEYWORDS = ("density", "velocity", "type", "eos_material", "eos_model",
                     "strength_material", "strength_model")
 #: A region's fields in the spec's order.
 _REGION_FIELDS = ("shape", "density", "velocity", "eos", "strength", "transforms")
-_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+#: One way to match each literal: `[0-9]+\.?[0-9]*` split a run of digits in as many
+#: ways as it is long, and took 9 s to refuse 20 000 digits followed by a letter.
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_-]*")
+#: Control characters other than the whitespace C's isspace() knows (\t \n \v \f \r).
+_CONTROL = re.compile(r"[\x00-\x08\x0e-\x1f\x7f-\x9f]")
 
 
 def _no_counterpart_reason(keyword: str) -> str | None:
@@ -137,6 +175,10 @@ def _tokens(text: str, source: str) -> list[_Token]:
     def fail(start: int, reason: str) -> SpecError:
         return SpecError([(token(start, start).at, reason)], source)
 
+    control = _CONTROL.search(text)
+    if control is not None:
+        raise fail(control.start(), f"control character U+{ord(control.group()):04X}: a deck "
+                   "is text (is this a binary file?)")
     out: list[_Token] = []
     i, n = 0, len(text)
     while i < n:
@@ -394,6 +436,11 @@ _USAGE = {
 }
 
 
+#: The statement that sets each top-level field a deck must set.
+_SET_BY = {"dimension": "dimension", "materials": "eos_parameters", "regions": "create_region",
+           "particles": "nparticles", "control": "max_time"}
+
+
 def _number(token: _Token, what: str) -> float:
     if not _NUMBER.fullmatch(token.text):
         raise _Problem(token, f"{what}: expected a number, got {token.text!r}")
@@ -442,8 +489,9 @@ _FIELDS: dict[str, tuple[str, Callable[[_Token, str], Any]]] = {
 #: Every path `_Importer.spec` fills, in the spec's field order.
 _ORDER = ("title", "units", "dimension", "cylindrical", "materials.eos",
           "materials.strength", "regions", "groups", "coupling.disconnect_objects",
-          "coupling.factors", "coupling.disconnect_damage", "particles.nparticles",
-          "smoothing.h_inp", "smoothing.h_vary", "smoothing.average_nn", "density_method",
+          "coupling.factors", "coupling.disconnect_damage", "coupling.failure",
+          "particles.nparticles", "smoothing.h_inp", "smoothing.h_vary",
+          "smoothing.average_nn", "density_method",
           "control.max_time", "control.max_steps", "output.history.interval",
           "output.probes", "output.snapshots.interval", "output.snapshots.variables",
           "output.restart.interval")
@@ -529,15 +577,17 @@ class _Importer:
             return
         reason = _no_counterpart_reason(name)
         if reason is not None:
-            self.warn(stmt.keyword, f"{name}: no counterpart ({reason}); ignored")
+            self.warn(stmt.keyword, "no-counterpart", f"{name}: no counterpart ({reason}); "
+                      "ignored")
             return
         where = ""
         if name in _REGION_KEYWORDS:
             where = " at top level (it belongs inside a create_region block)"
         raise _Problem(stmt.keyword, f"unknown keyword {name!r}{where}")
 
-    def warn(self, token: _Token, text: str) -> None:
-        self.warnings.append((token.line, token.column, f"line {token.line}: {text}"))
+    def warn(self, token: _Token, name: str, text: str) -> None:
+        """Warning `name` (a key of `WARNINGS`) at `token`'s line."""
+        self.warnings.append((token.line, token.column, f"[{name}] line {token.line}: {text}"))
 
     def once(self, stmt: _Statement | _Block, seen: dict[str, _Token] | None = None) -> None:
         seen = self.seen if seen is None else seen
@@ -603,6 +653,11 @@ class _Importer:
         for k, group in enumerate(groups):
             self.mark(f"{path}.groups.{k}", group)
         self.factors.append({"groups": [group.text for group in groups], "factor": value})
+        if not 0.0 <= value <= 1.0:
+            self.warn(factor, "weighting-stress-only", f"disconnect_factor {factor.text} is "
+                      "outside [0, 1]: it runs under coupling.weighting stress_only (w = "
+                      f"{1.0 - value:g} on the stress force and its work only); set "
+                      "weighting: every_term for w on every pair term, SPHINX's rule")
 
     def dump_vars(self, stmt: _Statement) -> None:
         self.collect(_count(stmt, 1, -1), self.dump_variables, "output.snapshots.variables")
@@ -743,8 +798,27 @@ class _Importer:
             for k, token in enumerate(self.probe_variables.values()):
                 self.mark(f"output.probes.{index}.variables.{k}", token)
         if self.probe_variables_at is not None and not self.probes:
-            self.warn(self.probe_variables_at, "probe_dump_variables: the deck has no probes; "
-                      "ignored")
+            self.warn(self.probe_variables_at, "probe-variables-unused",
+                      "probe_dump_variables: the deck has no probes; ignored")
+        self.guard(self.failure_model)
+
+    def failure_model(self) -> None:
+        """`disconnect_damage TRUE` needs a failure model, which a deck cannot name:
+        SPHINX's is its EOS cutoff, so the pmin model is chosen if an EOS has one."""
+        if not self.fields.get("coupling.disconnect_damage"):
+            return
+        at = self.where["coupling.disconnect_damage"]
+        cutoffs = [f"{name} {self.where[f'materials.eos.{name}.pmin'].text}"
+                   for name, m in self.materials["eos"].items() if m.fields.get("pmin", 0.0) < 0]
+        if not cutoffs:
+            raise _Problem(at, "disconnect_damage TRUE: damage disconnects need a failure "
+                           "model; a deck names none, and no eos_parameters set has the "
+                           "negative pmin the pmin failure model fails particles at")
+        self.fields["coupling.failure"] = "pmin"
+        self.mark("coupling.failure", at)
+        self.warn(at, "damage-failure-from-pmin", "disconnect_damage TRUE names no failure "
+                  "model: coupling.failure is pmin (a particle whose pressure reaches its "
+                  f"EOS's pmin is failed), from the pmin of eos {', '.join(cutoffs)}")
 
     def check_material(self, region: _Region, kind: str) -> None:
         """A region's `{kind}_model` against its parameter set; `strength FALSE` applied."""
@@ -755,8 +829,8 @@ class _Importer:
             given = material or model
             if given is not None:
                 keyword = "strength_material" if material else "strength_model"
-                self.warn(given, f"{keyword}: ignored because strength is FALSE (line "
-                          f"{self.strength_off.line}); {label} is a fluid")
+                self.warn(given, "strength-off", f"{keyword}: ignored because strength is "
+                          f"FALSE (line {self.strength_off.line}); {label} is a fluid")
             region.fields.pop("strength", None)
             return
         if model is None:
@@ -812,17 +886,20 @@ class _Importer:
                            "position": position, "variables": list(self.probe_variables)})
         return probes
 
-    def in_deck(self, error: SpecError) -> SpecError:
-        """The spec's problems at the deck tokens their fields came from, in deck order
-        (after those at fields the deck never set, which keep their field path)."""
-        unplaced, placed = [], []
+    def in_deck(self, error: SpecError, end: _Token) -> SpecError:
+        """The spec's problems at the deck tokens their fields came from, in deck order;
+        those at fields the deck never set at `end` (just past its last token), naming
+        the statement that sets them."""
+        placed = []
         for path, reason in error.problems:
             token = self.token_for(path)
             if token is None:
-                unplaced.append((path, reason))
-            else:
-                placed.append((token, f"{path}: {reason}"))
-        return SpecError(unplaced + _in_deck_order(placed), error.source)
+                keyword = _SET_BY.get(path.partition(".")[0])
+                if keyword is not None:
+                    reason = f"{reason} (the deck has no {_USAGE[keyword]})"
+                token = end
+            placed.append((token, f"{path}: {reason}"))
+        return SpecError(_in_deck_order(placed), error.source)
 
     def token_for(self, path: str) -> _Token | None:
         """The token of the longest marked prefix of `path` (a field or one of its parents)."""
@@ -850,10 +927,18 @@ def _keyword_test(importer: _Importer) -> Callable[[str, str], bool]:
 # --- public API ----------------------------------------------------------------
 
 
+def _lines(text: str) -> str:
+    """`text` without a leading byte-order mark and with CR LF and lone CR line ends as
+    LF (Python's universal newlines), so that a deck saved on Windows or an old Mac has
+    its `//` comments end, and its lines counted, where an editor shows them."""
+    return text.removeprefix("\ufeff").replace("\r\n", "\n").replace("\r", "\n")
+
+
 def _import(text: str, source: str) -> tuple[dict[str, Any], RunSpec, list[str]]:
     """(spec dict, validated RunSpec, warnings) of deck `text`; see the module docstring."""
     importer = _Importer()
-    items = _Parser(_tokens(text, source), source, _keyword_test(importer)).deck()
+    tokens = _tokens(_lines(text), source)
+    items = _Parser(tokens, source, _keyword_test(importer)).deck()
     importer.run(items)
     importer.finish()
     if importer.problems:
@@ -862,7 +947,8 @@ def _import(text: str, source: str) -> tuple[dict[str, Any], RunSpec, list[str]]
     try:
         spec = parse_spec(data, source)
     except SpecError as error:
-        raise importer.in_deck(error) from None
+        end = _Token("", *tokens[-1].after()) if tokens else _Token("", 1, 1)
+        raise importer.in_deck(error, end) from None
     warnings = [text for _, _, text in sorted(importer.warnings, key=lambda w: (w[0], w[1]))]
     return data, spec, warnings
 
@@ -881,8 +967,9 @@ def import_deck(text: str, source: str = "<deck>") -> tuple[dict[str, Any], list
 def import_file(path: str | Path) -> tuple[RunSpec, list[str]]:
     """Read the deck at `path`, translate and validate it: (RunSpec, warnings).
 
-    Every failure (unreadable file, deck error, invalid spec) is a `SpecError` whose
-    source is `path`.
+    Every failure is a `SpecError` whose source is `path`: a file `read_text` cannot
+    read (missing, not a regular file, too large, bytes that are not UTF-8), a deck
+    error, an invalid spec.
     """
     source = str(path)
     _, spec, warnings = _import(read_text(path, "deck"), source)

@@ -1,6 +1,6 @@
 """One run: scene building, the run loop, its recorders, its result file and restart dumps."""
 
-from .loop import run
+from .loop import partial_path, run
 from .restart import restart_path
 
-__all__ = ["restart_path", "run"]
+__all__ = ["partial_path", "restart_path", "run"]

@@ -4,17 +4,18 @@ A run ends ``completed`` (reached ``max_time`` or ``max_steps``) or ``unstable``
 stability check stopped it: non-finite values, runaway velocity, dt collapse, the EOS
 singularity, energy error, clumping; see ``stability.py``), and is classified ``stable``
 or ``unstable: <reason>``; either way the result holds everything sampled up to the end.
-Samples are written to the result file as they are taken, so an interrupted run (Ctrl-C,
-or killed) leaves a file without a ``status`` up to its last sample, and a restart dump
-(Ctrl-C: at the step it stopped; killed: the last periodic one); ``resume=True``
-continues it.
+Samples are streamed, as they are taken, to ``OUT.part`` (see :func:`partial_path`),
+renamed to ``OUT`` when the run ends: a file under the final name is always a finished
+run. An interrupted run (SIGINT, SIGTERM or a nearly full disk: at the end of its step;
+killed: at its last periodic dump) leaves ``OUT.part`` without a ``status``, readable up
+to its last sample, and a restart dump; ``resume=True`` continues them. (A write that
+fails outright, as on a disk filled by someone else, may leave ``OUT.part`` unreadable.)
 """
 
-import signal
+import os
+import shutil
 import tempfile
-import threading
 import time
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +23,8 @@ import xarray as xr
 
 from solver import Simulation
 
+from .. import signals
+from ..io.atomic import WriteError
 from ..verify import measures as verification
 from ..verify.stability import StabilityMonitor
 from .output import ResultFile
@@ -31,27 +34,40 @@ from .scene import build_scene
 
 #: Default dt-collapse threshold, as a fraction of the first time step.
 MIN_DT_FRACTION = 1.0e-4
+#: Free disk space a run keeps in reserve (bytes), at least, and how often (seconds of
+#: wall time) it is checked; see :class:`DiskWatch`.
+MIN_FREE = 32 * 2**20
+DISK_CHECK_INTERVAL = 1.0
 
 
-@contextmanager
-def _interrupts_between_steps():
-    """Defer Ctrl-C to the end of the step, so a restart dump never holds half a step."""
-    flag = {"pending": False}
-    if threading.current_thread() is not threading.main_thread():
-        yield flag
-        return
-
-    def handler(signum, frame):
-        flag["pending"] = True
-
-    previous = signal.signal(signal.SIGINT, handler)
-    try:
-        yield flag
-    finally:
-        signal.signal(signal.SIGINT, previous)
+class DiskLow(Exception):
+    """The result's disk has less free space than the run keeps in reserve."""
 
 
-def _loop(sim, ctl, monitor, recorders, restart, progress, start, interrupts):
+class DiskWatch:
+    """Stops a run, with a restart dump, before its disk fills: HDF5 has no atomic commit,
+    so a write that fails for want of space can leave the result file unreadable, and a
+    dump that fails leaves none. Free space is checked every `DISK_CHECK_INTERVAL`; the
+    reserve is `MIN_FREE` or four restart dumps, whichever is larger."""
+
+    def __init__(self, folder, state):
+        self.folder = folder
+        dump = sum(np.asarray(v).nbytes for v in state.to_dict().values())
+        self.reserve = max(MIN_FREE, 4 * dump)
+        self.last = -np.inf
+
+    def check(self):
+        now = time.monotonic()
+        if now - self.last < DISK_CHECK_INTERVAL:
+            return
+        self.last = now
+        free = shutil.disk_usage(self.folder).free
+        if free < self.reserve:
+            raise DiskLow(f"the disk is nearly full ({free / 2**20:.1f} MiB free, less than "
+                          f"the {self.reserve / 2**20:.0f} MiB a run keeps in reserve)")
+
+
+def _loop(sim, ctl, monitor, recorders, restart, progress, start, interrupts, disk):
     """Step until done; check, sample, dump restarts and report progress between steps."""
     s = sim.state
 
@@ -71,8 +87,10 @@ def _loop(sim, ctl, monitor, recorders, restart, progress, start, interrupts):
             restart.write(sim, monitor, recorders, wall)
         if progress is not None:
             progress(s, ctl.max_time)
-        if interrupts["pending"]:
-            raise KeyboardInterrupt
+        if interrupts["signum"] is not None:  # deferred to here: a dump never holds half a step
+            raise signals.Interrupted(interrupts["signum"])
+        if disk is not None and not done:
+            disk.check()
 
 
 def _run(spec, path, restart, saved, progress, command):
@@ -90,6 +108,7 @@ def _run(spec, path, restart, saved, progress, command):
         results = ResultFile.create(path, spec, scene)
         wall0 = 0.0
     else:
+        restart.check_scene(saved.state, scene.state)
         sim.num.min_dt = saved.min_dt
         sim.resume(saved.state)
         monitor = StabilityMonitor(ctl, sim)
@@ -103,13 +122,18 @@ def _run(spec, path, restart, saved, progress, command):
             recorders.sample(sim, 0.0, force=True)
         start = time.perf_counter() - wall0
         steps0 = sim.state.step
+        disk = None if restart.path is None else DiskWatch(path.resolve().parent, sim.state)
         try:
-            with _interrupts_between_steps() as interrupts:
-                _loop(sim, ctl, monitor, recorders, restart, progress, start, interrupts)
+            with signals.deferred() as interrupts:
+                _loop(sim, ctl, monitor, recorders, restart, progress, start, interrupts, disk)
         except KeyboardInterrupt:
             if restart.path is not None:
                 restart.write(sim, monitor, recorders, time.perf_counter() - start)
             raise
+        except DiskLow as low:
+            restart.write(sim, monitor, recorders, time.perf_counter() - start)
+            raise WriteError(path, f"{low}; stopped at step {sim.state.step} with a restart "
+                                   "dump") from None
         wall = time.perf_counter() - start
         s = sim.state
         summary = {
@@ -120,6 +144,7 @@ def _run(spec, path, restart, saved, progress, command):
             "wall_time": wall,
             "particle_steps_per_second": len(s.m) * (s.step - steps0) / max(wall - wall0, 1e-12),
             "eos_limited": s.eos_limited,
+            "warnings": "\n".join(recorders.warnings()),
             **monitor.summary(sim),
         }
         if spec.verification is not None:
@@ -130,15 +155,23 @@ def _run(spec, path, restart, saved, progress, command):
         results.close()  # an unfinished run's file ends at its last sample
 
 
+def partial_path(output):
+    """Where a run writing ``output`` streams its result until it ends."""
+    output = Path(output)
+    return output.with_name(output.name + ".part")
+
+
 def run(spec, output=None, *, resume=False, overwrite=False, progress=None, command=None):
-    """Run ``spec``, streaming the result to ``output`` (netCDF4); return the result tree.
+    """Run ``spec``, streaming the result to :func:`partial_path` of ``output``
+    (netCDF4), renamed to ``output`` at the end; return the result tree.
 
     With ``output``, the tree is ``xr.open_datatree(output)``: lazy, holding the file open
     until closed (``with run(...) as tree``). Without, the run streams into a temporary
     file and the tree is loaded into memory; no restart dumps are written.
     ``progress(state, max_time)`` is called after every step. An existing ``output`` is
-    refused unless ``overwrite`` (then removed) or ``resume`` finds its restart dump (see
-    :func:`restart_path`): the run continues that dump and that file.
+    refused unless ``overwrite`` (it is replaced when the run ends) or ``resume`` finds
+    the restart dump (see :func:`restart_path`): the run continues that dump and the
+    unfinished file beside it.
     """
     if output is None:
         with tempfile.TemporaryDirectory(prefix="sphstudy-") as tmp:
@@ -151,6 +184,11 @@ def run(spec, output=None, *, resume=False, overwrite=False, progress=None, comm
     saved = restart.load() if resume and restart.path.exists() else None
     if saved is None and output.exists() and not overwrite:
         raise FileExistsError(f"{output} exists; pass overwrite=True (--overwrite) to replace it")
-    _run(spec, output, restart, saved, progress, command)
+    partial = partial_path(output)
+    _run(spec, partial, restart, saved, progress, command)
+    try:
+        os.replace(partial, output)
+    except OSError as exc:
+        raise WriteError(output, exc) from exc
     restart.path.unlink(missing_ok=True)
     return xr.open_datatree(output)

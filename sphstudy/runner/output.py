@@ -8,9 +8,11 @@ file without ``status`` is a run that has not finished. The file is synced after
 snapshot, every :data:`BATCH` history and probe records and before every restart dump;
 a run killed between two syncs leaves a file that reads whole up to the last. (HDF5 has
 no atomic commit: a kill inside a sync, a fraction of a millisecond, may leave that
-sync's last record unwritten.)
+sync's last record unwritten.) A write that fails (a full disk, a file size limit) is a
+:class:`~sphstudy.io.atomic.WriteError` naming the file.
 """
 
+import functools
 import sys
 from datetime import datetime, timezone
 
@@ -20,6 +22,7 @@ import numpy as np
 from solver import PAIR_COUNTS, derived
 
 from .. import __version__
+from ..io.atomic import WriteError
 from ..spec import SpecError
 from ..units import unit
 from ..variables import HISTORY, INTERFACE, PARTICLE
@@ -49,6 +52,23 @@ def _probe_dims(name, ndim):
     return ("time", "component")[: ndim + 1]
 
 
+def _writes(method):
+    """Turn the errors netCDF4 raises for a failed write (``RuntimeError: NetCDF: HDF
+    error``, or an ``OSError``) into a :class:`WriteError` naming the file."""
+
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        try:
+            return method(self, *args, **kwargs)
+        except WriteError:
+            raise
+        except (OSError, RuntimeError) as exc:
+            path = self.path if isinstance(self, ResultFile) else self.results.path
+            raise WriteError(path, exc) from exc
+
+    return wrapper
+
+
 class Series:
     """The variables of one group along its ``time`` dimension, appended a record at a time.
 
@@ -69,6 +89,7 @@ class Series:
         self.count = 0  # records appended, written or not
         self.pending = []
 
+    @_writes
     def append(self, record):
         if "time" not in self.group.variables:
             for name, value in record.items():
@@ -90,6 +111,7 @@ class Series:
             attrs["coordinates"] = " ".join(self.coordinates)
         var.setncatts(attrs)
 
+    @_writes
     def write(self):
         """Write the buffered records."""
         if not self.pending:
@@ -126,8 +148,18 @@ class ResultFile:
     @classmethod
     def create(cls, path, spec, scene):
         """A new file at ``path`` holding the root attributes known before the run."""
-        ds = netCDF4.Dataset(path, "w", format="NETCDF4")
-        ds.setncatts({
+        try:
+            ds = netCDF4.Dataset(path, "w", format="NETCDF4")
+        except OSError as exc:
+            raise WriteError(path, exc) from exc
+        results = cls(ds, path, spec.units)
+        results.start(spec, scene)
+        return results
+
+    @_writes
+    def start(self, spec, scene):
+        """The root attributes known before the run."""
+        self.ds.setncatts({
             "Conventions": CONVENTIONS,
             "title": spec.title,
             "source": f"sphstudy {__version__}",
@@ -136,8 +168,7 @@ class ResultFile:
             "nparticles": len(scene.state.m),
             "spacing": scene.spacing,
         })
-        ds.sync()
-        return cls(ds, path, spec.units)
+        self.ds.sync()
 
     @classmethod
     def reopen(cls, path, spec):
@@ -216,6 +247,7 @@ class ResultFile:
         group = self._group("/snapshots", coords, sizes={"particle": len(region)}, static=static)
         return self._series(group, _snapshot_dims, PARTICLE, 1, coordinates=("step",))
 
+    @_writes
     def sync(self):
         """Make what was written so far the file's content (readable after a kill)."""
         if self.dirty:
@@ -229,17 +261,25 @@ class ResultFile:
         self.sync()
 
     def close(self):
-        """Write what is buffered and close: the file ends at the last sample, unfinished."""
-        if self.ds.isopen():
+        """Write what is buffered and close: the file ends at the last sample, unfinished.
+        The file is closed even when that last write fails."""
+        if not self.ds.isopen():
+            return
+        try:
             self.flush()
-            self.ds.close()
+        finally:
+            try:
+                self.ds.close()
+            except (OSError, RuntimeError):
+                pass  # the failure that brought us here is the one to report
 
+    @_writes
     def finish(self, summary, command=None):
         """Write the rest, check every group holds exactly its records, add the summary."""
         self.flush()
         for series in self.series:
             if series.written() != series.count:
-                raise RuntimeError(f"{self.path}: {series.group.path} holds {series.written()} "
+                raise AssertionError(f"{self.path}: {series.group.path} holds {series.written()} "
                                    f"records, the run took {series.count}")
         stamp = datetime.now(timezone.utc).isoformat(timespec="seconds")
         self.ds.setncatts({"history": f"{stamp}: " + " ".join(command or sys.argv), **summary})

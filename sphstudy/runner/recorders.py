@@ -146,15 +146,22 @@ class Interfaces:
 
 
 class Probe(_Handler):
-    """Variables at a point over time: following a particle, or interpolated at a fixed point."""
+    """Variables at a point over time: following a particle, or interpolated at a fixed point.
+
+    An Eulerian probe also records ``neighbours``, the particles whose support reaches
+    it; where there are none (the material has moved away) its values are NaN, and the
+    run's summary carries a warning from the first such time on (:meth:`warnings`).
+    """
 
     def __init__(self, spec_probe, scene, results, interval):
+        self.name = spec_probe.name
         self.kind = spec_probe.kind
         self.variables = list(spec_probe.variables)
         self.position = np.array(spec_probe.position[: scene.numerics.dim], dtype=float)
         # the particle nearest the point at t = 0: the scene's positions, so a resumed run
         # finds the same one
         self.particle = diagnostics.nearest_particle(scene.state.x, self.position)
+        self.lost_at, self.lost = np.nan, 0  # first time without neighbours; records so
         attrs = {"kind": self.kind, "position": self.position}
         if self.kind == "lagrangian":
             attrs["particle"] = self.particle
@@ -168,14 +175,32 @@ class Probe(_Handler):
         every = derived.particle_variables(s, sim.table, _functions(self.variables),
                                             np.arange(len(s.m)))
         columns = [np.reshape(every[k], (len(s.m), -1)) for k in self.variables]
-        out = diagnostics.interpolate(s.x, s.m, s.rho, s.h, np.column_stack(columns),
-                                      self.position, sim.num.kernel)
-        record, k0 = {"time": s.t}, 0
+        out, count = diagnostics.interpolate(s.x, s.m, s.rho, s.h, np.column_stack(columns),
+                                             self.position, sim.num.kernel)
+        if count == 0:
+            self.lost += 1
+            if np.isnan(self.lost_at):
+                self.lost_at = s.t
+        record, k0 = {"time": s.t, "neighbours": np.int32(count)}, 0
         for name, col in zip(self.variables, columns):
             width = col.shape[1]
             record[name] = out[k0:k0 + width] if width > 1 else out[k0]
             k0 += width
         return record
+
+    def warnings(self):
+        if not self.lost:
+            return []
+        return [f"probe {self.name!r}: no particle reaches {list(self.position)} from "
+                f"t = {self.lost_at:.6g} on ({self.lost} records); its values there are NaN, "
+                "with neighbours = 0"]
+
+    def state(self):
+        return {**super().state(), "lost_at": self.lost_at, "lost": self.lost}
+
+    def resume(self, saved):
+        super().resume(saved)
+        self.lost_at, self.lost = float(saved["lost_at"]), int(saved["lost"])
 
 
 class Snapshots(_Handler):
@@ -230,6 +255,10 @@ class Recorders:
     def flush(self):
         """Write every buffered record to the file and sync it."""
         self.results.flush()
+
+    def warnings(self):
+        """What the user should know about the outputs (a probe left without particles)."""
+        return [line for probe in self.probes.values() for line in probe.warnings()]
 
     def state(self):
         """Flat name -> number or array: where each handler is, and the interface data."""

@@ -9,7 +9,7 @@ by the length of the run.
 """
 
 import zipfile
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -75,6 +75,21 @@ class Restart:
 
     def _unknown(self):
         return SpecError([("", f"restart file {self.path} has an unknown format")])
+
+    def check_scene(self, saved, fresh):
+        """Refuse a dump whose state does not fit the scene ``fresh`` of its spec: every
+        array's shape and dtype, and the arrays a run never changes (masses, regions,
+        groups: the indexes the solver reads tables with) exactly. So a dump, however
+        crafted, hands the compiled solver only arrays it can index safely."""
+        for f in fields(fresh):
+            new, old = getattr(fresh, f.name), getattr(saved, f.name)
+            if isinstance(new, np.ndarray) and (np.shape(old) != new.shape
+                                                or np.asarray(old).dtype != new.dtype):
+                raise self._unknown()
+        for name in ("m", "mat", "group"):
+            if not np.array_equal(getattr(saved, name), getattr(fresh, name)):
+                raise SpecError([("", f"restart file {self.path} does not hold the particles "
+                                      "of its spec; remove it or run without --resume")])
 
     def load(self):
         """The dump as :class:`Saved`; one of another format (a pickle, object arrays) or

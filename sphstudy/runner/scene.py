@@ -2,15 +2,17 @@
 
 Checks that need the particles themselves live here: a region that receives no lattice
 point, two regions of equal priority claiming the same point, a spacing so fine that the
-particles would not fit in memory, a layer between regions that do not touch. Each is a
-:class:`SpecError` with the field path.
+particles would not fit in memory, regions so far apart that the lattice over them would
+not, sizes and signal speeds that overflow a double, a layer between regions that do not
+touch, a probe that no particle's kernel reaches. Each is a :class:`SpecError` with the field path.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 
-from solver import KERNEL_CODES, TENSION_CODES, Numerics, PairCoupling, State, material_row
+from solver import (KERNEL_CODES, SUPPORT, TENSION_CODES, Numerics, PairCoupling, State,
+                    material_row)
 
 from ..spec import MAX_PARTICLES, RunSpec, SpecError
 from . import geometry
@@ -43,18 +45,58 @@ def _placed(region):
     return geometry.Placed(geometry.Shape(region.shape.type, shape), transforms)
 
 
+def _measure(shape, dim):
+    """A shape's measure, inf where it overflows (a Python float's power raises)."""
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):
+            return geometry.measure(shape, dim)
+    except OverflowError:
+        return np.inf
+
+
 def _spacing(spec, placed):
-    dim = spec.dimension
+    """The lattice spacing, refusing sizes a double cannot hold and more particles than fit
+    in memory (compared in logarithms: ``spacing ** dim`` may under- or overflow)."""
+    dim, names = spec.dimension, list(spec.regions)
     # a layer's points are counted in the regions it takes them from
-    total = sum(geometry.measure(p.shape, dim) for p in placed if p.shape.kind != geometry.LAYER)
+    filled = [(n, p) for n, p in zip(names, placed) if p.shape.kind != geometry.LAYER]
+    measures = [_measure(p.shape, dim) for _, p in filled]
+    problems = [(f"regions.{n}.shape", "is too large: its size overflows a double")
+                for (n, _), m in zip(filled, measures) if not np.isfinite(m)]
+    if problems:
+        raise SpecError(problems)
+    total = sum(measures)
     if spec.particles.spacing is not None:
         spacing = spec.particles.spacing
-        if total / spacing**dim > MAX_PARTICLES:
+        log_count = np.log(total) - dim * np.log(spacing)
+        if log_count > np.log(MAX_PARTICLES):
             raise SpecError([("particles.spacing",
-                              f"gives about {total / spacing**dim:.3g} particles, which cannot fit "
-                              f"in memory (at most {MAX_PARTICLES})")])
+                              f"gives about {np.exp(min(log_count, 700.0)):.3g} particles, which "
+                              f"cannot fit in memory (at most {MAX_PARTICLES})")])
         return spacing
     return (total / spec.particles.nparticles) ** (1.0 / dim)
+
+
+def _check_lattice(names, placed, dim, spacing):
+    """Refuse regions whose joint bounding box overflows a double, or holds more lattice
+    points than particles may be (regions far apart): the lattice is laid over all of it."""
+    filled = [(n, p) for n, p in zip(names, placed) if p.shape.kind != geometry.LAYER]
+    with np.errstate(over="ignore", invalid="ignore"):
+        boxes = [geometry.bounds(p, dim) for _, p in filled]
+    problems = [(f"regions.{n}", "lies too far out: its bounding box overflows a double")
+                for (n, _), (lo, hi) in zip(filled, boxes)
+                if not (np.isfinite(lo).all() and np.isfinite(hi).all())]
+    if problems:
+        raise SpecError(problems)
+    lo = np.min([b[0] for b in boxes], axis=0)
+    hi = np.max([b[1] for b in boxes], axis=0)
+    with np.errstate(over="ignore"):
+        log_points = float(np.sum(np.log((hi - lo) / spacing + 3.0)))
+    if log_points > np.log(MAX_PARTICLES):
+        raise SpecError([("regions", f"span a box of about {np.exp(min(log_points, 700.0)):.3g} "
+                                     f"lattice points at spacing {spacing:.6g}, more than the "
+                                     f"{MAX_PARTICLES} particles a run may have: the lattice "
+                                     "covers that box, so place the regions closer together")])
 
 
 def material_table_row(spec, region):
@@ -103,6 +145,23 @@ def _lay(names, placed, layers, points, filled, spacing):
     return owner
 
 
+def _check_probes(probes, points, h):
+    """Refuse a probe outside every body: no particle within the kernel support (2 h) of
+    it, so that a Lagrangian probe would follow an arbitrary particle and an Eulerian one
+    would read nothing."""
+    problems = []
+    for i, probe in enumerate(probes):
+        where = np.asarray(probe.position[: points.shape[1]], dtype=float)
+        distance = np.sqrt(((points - where) ** 2).sum(axis=1))
+        j = int(np.argmin(distance - SUPPORT * h))
+        if distance[j] > SUPPORT * h[j]:
+            problems.append((f"output.probes.{i}.position",
+                             f"is {distance.min():.6g} from the nearest particle, beyond the "
+                             f"kernel support 2 h = {SUPPORT * h[j]:.6g}: outside every body"))
+    if problems:
+        raise SpecError(problems)
+
+
 def build_scene(spec: RunSpec) -> Scene:
     """Lay particles on the shared lattice and size the state for the physics in use."""
     dim = spec.dimension
@@ -110,6 +169,7 @@ def build_scene(spec: RunSpec) -> Scene:
     regions = [spec.regions[n] for n in names]
     placed = [_placed(r) for r in regions]
     spacing = _spacing(spec, placed)
+    _check_lattice(names, placed, dim, spacing)
     points, filled, conflicts = geometry.fill(placed, dim, spacing, [r.priority for r in regions])
     layers = [k for k, p in enumerate(placed) if p.shape.kind == geometry.LAYER]
     problems = [(f"regions.{names[b]}",
@@ -143,17 +203,25 @@ def build_scene(spec: RunSpec) -> Scene:
         objects=coupling.disconnects, criterion=TENSION_CODES[coupling.tension],
         cut_damaged=coupling.disconnect_damage, stress_only=coupling.weighting == "stress_only")
 
+    h = np.full(len(points), spec.smoothing.h_inp * spacing)
+    _check_probes(spec.output.probes, points, h)
     wanted = requested_variables(spec)
     state = State.create(
-        points, velocity, density, energy, density * spacing**dim, owner,
-        h=np.full(len(points), spec.smoothing.h_inp * spacing),
+        points, velocity, density, energy, density * spacing**dim, owner, h=h,
         strength=spec.has_strength(), keep_grad="epsdot_equiv" in wanted,
         track_plastic="eps_equiv" in wanted, group=group,
         ngroups=len(group_names), failure=coupling.failure == "pmin")
 
     ctl, visc, sm = spec.control, spec.viscosity, spec.smoothing
-    signal = np.sqrt(table[:, 1] ** 2 + 4.0 * table[:, 6] / (3.0 * table[:, 0]))
-    vmax = RUNAWAY_FACTOR * (np.abs(velocity).max(initial=0.0) * np.sqrt(dim) + signal.max())
+    with np.errstate(over="ignore", invalid="ignore"):
+        signal = np.sqrt(table[:, 1] ** 2 + 4.0 * table[:, 6] / (3.0 * table[:, 0]))
+        vmax = RUNAWAY_FACTOR * (np.abs(velocity).max(initial=0.0) * np.sqrt(dim) + signal.max())
+    problems = [(f"regions.{n}", "has a signal speed sqrt(c0² + 4 G / 3 ρ0) that overflows a "
+                 "double: its material's c0 or shear modulus is out of range")
+                for n, c in zip(names, signal) if not np.isfinite(c)]
+    if problems or not np.isfinite(vmax):
+        raise SpecError(problems or [("regions", "a velocity so large that the runaway "
+                                                  "threshold overflows a double")])
     numerics = Numerics(
         dim=dim, spacing=spacing, kernel=KERNEL_CODES[spec.kernel], alpha=visc.alpha,
         beta=visc.beta, eps=visc.epsilon, cfl=ctl.cfl, force_factor=ctl.force_factor,

@@ -11,12 +11,18 @@ YAML is read with `SpecLoader`, PyYAML's safe loader with two changes:
   makes of them;
 - a key given twice in one mapping (two regions of the same name) is an
   error naming the key, its path and both lines, not a silent overwrite.
+
+Every input is judged quickly, so that a broken or hostile file is an error, not a hang:
+a file of more than `MAX_SPEC_BYTES`, nesting deeper than `MAX_DEPTH` (aliases
+included), an alias inside the collection it names, and aliases adding more than
+`MAX_ALIAS_NODES` nodes are refused before anything is constructed.
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator
+import stat
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -28,7 +34,18 @@ from .models import RunSpec
 
 M = TypeVar("M", bound=pydantic.BaseModel)
 
-__all__ = ["SpecDumper", "SpecLoader", "dump_spec", "load_spec", "load_yaml", "parse_spec"]
+__all__ = ["MAX_ALIAS_NODES", "MAX_DEPTH", "MAX_SPEC_BYTES", "SpecDumper", "SpecLoader",
+           "dump_spec", "load_spec", "load_yaml", "parse_spec"]
+
+#: Deepest nesting of mappings and lists, counted through aliases: a spec needs fewer
+#: than ten levels; deeper input would exhaust the recursion of the YAML composer.
+MAX_DEPTH = 64
+#: Most nodes that aliases may add to a document (an alias of a list of n nodes adds
+#: n): more is a "billion laughs" expansion, not a spec.
+MAX_ALIAS_NODES = 100_000
+#: Largest spec file read: the pure-Python YAML parser reads about 250 kB a second, and
+#: the specs here are under 4 kB.
+MAX_SPEC_BYTES = 256 * 1024
 
 _FLOAT_TAG = "tag:yaml.org,2002:float"
 _MERGE_TAG = "tag:yaml.org,2002:merge"
@@ -49,7 +66,71 @@ _FLOAT = re.compile(
 
 
 class SpecLoader(yaml.SafeLoader):
-    """Safe YAML loader reading `1e5`-style numbers as floats (see the module docstring)."""
+    """Safe YAML loader reading `1e5`-style numbers as floats (see the module docstring),
+    refusing nesting deeper than `MAX_DEPTH`, aliases inside their own anchor, integers
+    beyond the range of a float and scalars its tag does not fit (`!!bool maybe`)."""
+
+    def __init__(self, stream: str):
+        super().__init__(stream)
+        self._open: list[str | None] = []  # anchors of the collections being composed
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+        """Refuse, as they are met, an alias to an open collection (a cycle) and a
+        collection nested deeper than `MAX_DEPTH`, before the recursion goes deeper."""
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent) and event.anchor in self._open:
+            raise yaml.composer.ComposerError(
+                None, None, f"alias *{event.anchor} lies inside the collection it names "
+                "(a recursive structure)", event.start_mark)
+        if not isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
+            return super().compose_node(parent, index)
+        if len(self._open) >= MAX_DEPTH:
+            raise _too_deep(event.start_mark)
+        self._open.append(event.anchor)
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._open.pop()
+
+    def construct_yaml_int(self, node: yaml.ScalarNode) -> int:
+        """An integer, refused beyond the range of a float (`0x` followed by a thousand
+        digits): no spec number is that large, and Python cannot print one of more than
+        4300 digits."""
+        value = super().construct_yaml_int(node)
+        if abs(value) >= _TOO_LARGE:
+            raise yaml.constructor.ConstructorError(
+                None, None, "integer beyond the range of a float (about 1.8e308)",
+                node.start_mark)
+        return value
+
+
+_TOO_LARGE = 2**1024
+
+
+def _checked_scalar(name: str, construct: Callable[[Any, yaml.Node], Any]
+                    ) -> Callable[[Any, yaml.Node], Any]:
+    """`construct` of PyYAML's `!!name` scalars, failing as a `ConstructorError` at the
+    scalar: given an explicit tag, PyYAML's own fail with a bare KeyError (`!!bool
+    maybe`), IndexError (`!!int ''`) or AttributeError (`!!timestamp x`)."""
+
+    def checked(loader: Any, node: yaml.Node) -> Any:
+        try:
+            return construct(loader, node)
+        except (AttributeError, IndexError, KeyError, OverflowError, ValueError) as exc:
+            value = str(node.value)
+            shown = value if len(value) <= 40 else value[:37] + "..."
+            detail = f" ({exc})" if type(exc) is ValueError else ""  # `month must be in 1..12`
+            raise yaml.constructor.ConstructorError(
+                None, None, f"invalid YAML value {shown!r} for !!{name}{detail}",
+                node.start_mark) from None
+
+    return checked
+
+
+for _name in ("bool", "int", "float", "timestamp"):
+    _tag = f"tag:yaml.org,2002:{_name}"
+    _construct = getattr(SpecLoader, f"construct_yaml_{_name}")
+    SpecLoader.add_constructor(_tag, _checked_scalar(_name, _construct))
 
 
 class SpecDumper(yaml.SafeDumper):
@@ -68,14 +149,23 @@ for _cls in (SpecLoader, SpecDumper):
             _resolvers.insert(0, (_FLOAT_TAG, _FLOAT))
 
 
+def _too_deep(mark: yaml.Mark) -> yaml.YAMLError:
+    return yaml.composer.ComposerError(
+        None, None, f"nesting deeper than {MAX_DEPTH} levels of mappings and lists", mark)
+
+
 def load_yaml(text: str, source: str | None = None) -> Any:
     """Parse YAML `text` with `SpecLoader`; raise `SpecError` on bad YAML or duplicate keys."""
-    loader = SpecLoader(text)
+    try:
+        loader = SpecLoader(text)
+    except yaml.reader.ReaderError as exc:  # a control character, checked up front
+        raise SpecError([("", _reader_reason(exc, text))], source) from None
     try:
         try:
             node = loader.get_single_node()
             if node is None:
                 return None
+            _check_expansion(node)
             problems = list(_duplicate_keys(loader, node))
             if problems:
                 raise SpecError(problems, source)
@@ -86,6 +176,44 @@ def load_yaml(text: str, source: str | None = None) -> Any:
             raise SpecError([("", f"invalid YAML value: {exc}")], source) from None
     finally:
         loader.dispose()
+
+
+def _check_expansion(root: yaml.Node) -> None:
+    """Refuse a composed document that aliases make deeper than `MAX_DEPTH` or larger by
+    more than `MAX_ALIAS_NODES` nodes, before construction expands it.
+
+    The composed tree is a DAG (`SpecLoader` refuses cycles); depth and expanded size
+    are found for each node once, walking it iteratively in post-order.
+    """
+    depth: dict[int, int] = {}
+    size: dict[int, int] = {}
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        if id(node) in size:
+            continue
+        children = _children(node)
+        if not done:
+            stack.append((node, True))
+            stack.extend((child, False) for child in children if id(child) not in size)
+            continue
+        depth[id(node)] = 1 + max((depth[id(c)] for c in children), default=0)
+        size[id(node)] = 1 + sum(size[id(c)] for c in children)
+        if depth[id(node)] > MAX_DEPTH + 1:  # + 1: scalars are a level of their own here
+            raise _too_deep(node.start_mark)
+    added = size[id(root)] - len(size)
+    if added > MAX_ALIAS_NODES:
+        raise yaml.composer.ComposerError(
+            None, None, f"aliases expand the document by {added} nodes, more than the limit "
+            f"of {MAX_ALIAS_NODES}", root.start_mark)
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [child for pair in node.value for child in pair]
+    return []
 
 
 def _duplicate_keys(loader: SpecLoader, root: yaml.Node) -> Iterator[tuple[str, str]]:
@@ -127,18 +255,53 @@ def _duplicate_keys(loader: SpecLoader, root: yaml.Node) -> Iterator[tuple[str, 
 
 
 def read_text(path: str | Path, what: str = "spec") -> str:
-    """The UTF-8 text of `path`, or a `SpecError` naming the file and why it cannot be read."""
+    """The UTF-8 text of `path`, or a `SpecError` naming the file and why it cannot be read.
+
+    Only a regular file of at most `MAX_SPEC_BYTES` is read: a device or a pipe could
+    block or never end, and a huge file would take minutes to parse.
+    """
     source = str(path)
     try:
-        return Path(path).read_text(encoding="utf-8")
+        reason = not_a_regular_file(path, what)
+        if reason is not None:
+            raise SpecError([("", reason)], source)
+        with open(path, "rb") as file:  # not more: a /proc file may never end
+            data = file.read(MAX_SPEC_BYTES + 1)
+        if len(data) > MAX_SPEC_BYTES:
+            raise SpecError([("", f"larger than {MAX_SPEC_BYTES} bytes, too large for a "
+                                  f"{what} file")], source)
+        # newlines translated as a file opened in text mode would
+        return data.decode("utf-8").replace("\r\n", "\n").replace("\r", "\n")
     except FileNotFoundError:
         raise SpecError([("", "file not found")], source) from None
-    except IsADirectoryError:
-        raise SpecError([("", f"is a directory, not a {what} file")], source) from None
     except UnicodeDecodeError as exc:
-        raise SpecError([("", f"not UTF-8 text ({exc.reason} at byte {exc.start})")], source) from None
+        raise SpecError([("", f"not UTF-8 text ({exc.reason} at byte {exc.start}, "
+                              f"{_byte_position(exc.object, exc.start)})")], source) from None
+    except ValueError as exc:  # a NUL or an unpaired surrogate in the path
+        raise SpecError([("", f"not a usable file name: {exc}")], source) from None
     except OSError as exc:
         raise SpecError([("", f"cannot read the file: {exc.strerror or exc}")], source) from None
+
+
+def not_a_regular_file(path: str | Path, what: str) -> str | None:
+    """Why `path` is no `what` file to read: a directory, or a device or pipe (which could
+    block or never end); None for a regular file, or one that cannot be examined (opening
+    it says why)."""
+    try:
+        mode = Path(path).stat().st_mode
+    except (OSError, ValueError):
+        return None
+    if stat.S_ISDIR(mode):
+        return f"is a directory, not a {what} file"
+    if not stat.S_ISREG(mode):
+        return f"is not a regular file, so not a {what} file"
+    return None
+
+
+def _byte_position(data: bytes, offset: int) -> str:
+    line = data.count(b"\n", 0, offset) + 1
+    column = offset - (data.rfind(b"\n", 0, offset) + 1) + 1
+    return f"line {line}, column {column}"
 
 
 def load_spec(path: str | Path) -> RunSpec:
@@ -172,6 +335,15 @@ def dump_spec(spec: RunSpec) -> str:
     # Innermost lists and mappings in flow style: `velocity: [0.0, 100000.0, 0.0]`.
     return yaml.dump(data, Dumper=SpecDumper, sort_keys=False, allow_unicode=True,
                      default_flow_style=None)
+
+
+def _reader_reason(exc: yaml.reader.ReaderError, text: str) -> str:
+    """PyYAML's reason for a character it refuses, at its line and column in `text`."""
+    code = exc.character if isinstance(exc.character, int) else ord(exc.character)
+    line = text.count("\n", 0, exc.position) + 1
+    column = exc.position - (text.rfind("\n", 0, exc.position) + 1) + 1
+    return (f"invalid YAML at line {line}, column {column}: character #x{code:04x} is "
+            f"not allowed ({exc.reason})")
 
 
 def _yaml_reason(exc: yaml.YAMLError) -> str:

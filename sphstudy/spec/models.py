@@ -33,6 +33,7 @@ from .types import (Corner, Fraction, Identifier, Int, NonNegativeFloat, NonNega
                     _FINITE, _NOT_BOOL, no_duplicates)
 
 __all__ = [
+    "MAX_GROUPS",
     "MAX_PARTICLES",
     "VARIABLES",
     "Box",
@@ -67,6 +68,9 @@ __all__ = [
 #: More particles than this cannot fit in memory; `particles.nparticles` is
 #: refused above it (the geometry builder applies it to a given spacing).
 MAX_PARTICLES = 200_000_000
+#: Most groups a spec may have: the coupling table (which a study hashes), the pair
+#: weights and the interface histories grow as the square of their number.
+MAX_GROUPS = 100
 
 _AXES = "xyz"
 
@@ -294,10 +298,14 @@ class Region(SpecModel):
 # --- particles, numerics ----------------------------------------------------
 
 
+#: The schema shows the bound that `Particles._fits_in_memory` applies (with its reason).
+_ParticleCount = Annotated[PositiveInt, Field(json_schema_extra={"maximum": MAX_PARTICLES})]
+
+
 class Particles(SpecModel):
     """How many particles, on which lattice: give `nparticles` or `spacing`, not both."""
 
-    nparticles: PositiveInt | None = Field(
+    nparticles: _ParticleCount | None = Field(
         default=None,
         description=f"Approximate particle count over all regions (at most {MAX_PARTICLES}); "
         "sets the lattice spacing.",
@@ -524,8 +532,9 @@ class RunSpec(SpecModel):
     )
     groups: dict[Identifier, Annotated[list[str], Field(min_length=1)]] = Field(
         default={},
-        description="Groups by name, each a list of region names; a region is in at most "
-        "one group. Disconnects act between groups.",
+        max_length=MAX_GROUPS,
+        description=f"Groups by name (at most {MAX_GROUPS}), each a list of region names; a "
+        "region is in at most one group. Disconnects act between groups.",
         json_schema_extra={"additionalProperties": False},
     )
     coupling: Coupling = Field(default=Coupling(), description="Group coupling and failure.")
@@ -569,7 +578,10 @@ class RunSpec(SpecModel):
 
     @model_validator(mode="after")
     def _check_whole_spec(self) -> RunSpec:
-        problems = [problem for check in _SPEC_CHECKS for problem in check(self)]
+        unresolved = list(_check_material_names(self))
+        problems = unresolved + [problem for check in _SPEC_CHECKS for problem in check(self)]
+        if not unresolved:  # these look materials up by the names regions give
+            problems += [problem for check in _MATERIAL_CHECKS for problem in check(self)]
         if problems:
             raise SpecProblems(problems)
         return self
@@ -799,12 +811,14 @@ def _check_verification(spec: RunSpec) -> Iterator[Problem]:
                        "flyer and target need the same eos, strength and density")
 
 
+#: Checks that look up no name they have not checked themselves, run after
+#: `_check_material_names`.
 _SPEC_CHECKS: tuple[Callable[[RunSpec], Iterator[Problem]], ...] = (
-    _check_material_names,
     _check_groups,
     _check_dimension,
     _check_layers,
     _check_output_variables,
     _check_coupling,
-    _check_verification,
 )
+#: Checks run only when every region's eos and strength names one of `materials`.
+_MATERIAL_CHECKS: tuple[Callable[[RunSpec], Iterator[Problem]], ...] = (_check_verification,)

@@ -2,9 +2,10 @@
 collected dataset."""
 
 from .executors import run_study
-from .expand import Case, Study, case_key, expand_study, load_study, parse_study
+from .expand import (MAX_CASES, Case, Study, TooManyCases, case_key, count_cases, expand_study,
+                     load_study, parse_study)
 from .spec import StudySpec
 from .store import CaseStore
 
-__all__ = ["Case", "CaseStore", "Study", "StudySpec", "case_key", "expand_study", "load_study",
-           "parse_study", "run_study"]
+__all__ = ["MAX_CASES", "Case", "CaseStore", "Study", "StudySpec", "TooManyCases", "case_key",
+           "count_cases", "expand_study", "load_study", "parse_study", "run_study"]

@@ -2,22 +2,24 @@
 process pool or a Dask cluster.
 
 Each case runs :func:`sphstudy.runner.run` in a worker process and writes its result
-through the :class:`~.store.CaseStore`; a case that raises, or whose worker dies, leaves
-a failure record instead. :func:`run_batch` skips every case whose result opens with a
-``status`` attribute (``force`` redoes all), so an interrupted study or fit loses at
-most its unfinished cases. An :class:`Executor` stays open across batches, so a fit
-can send one evaluation at a time from several threads to the same workers.
+through the :class:`~.store.CaseStore`; a case that raises, or whose worker dies twice
+(:mod:`.pool`; on Dask, as often as the scheduler's ``allowed-failures``), leaves a
+failure record instead, and the other cases go on. :func:`run_batch` skips every case
+whose result opens with a ``status`` attribute (``force`` redoes all), so an
+interrupted study or fit loses at most its unfinished cases, and those resume from
+their restart dumps. An :class:`Executor` stays open across batches, so a fit can send
+one evaluation at a time from several threads to the same workers.
 """
 
 from __future__ import annotations
 
 import json
-import multiprocessing
 import os
+import signal
 import threading
 import traceback
 from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass, field as dc_field
 from pathlib import Path
 from typing import Any
@@ -25,6 +27,7 @@ from typing import Any
 from ..spec import SpecError, parse_spec
 from .collect import write_study_dataset
 from .expand import Study
+from .pool import Pool
 from .store import CaseStore
 
 #: ``submit(key, fn, *args)``: a future (concurrent.futures or Dask) of ``fn(*args)``.
@@ -37,15 +40,17 @@ Finished = Callable[[str, dict[str, Any]], None]
 
 def run_case(spec_data: str, directory: str, key: str) -> dict[str, Any]:
     """Worker function: run case `key`, whose run-spec mapping is the JSON text
-    `spec_data`, into the study directory `directory`; never raises (a failure is
-    recorded and returned) except on KeyboardInterrupt.
+    `spec_data`, into the study directory `directory`, resuming its restart dump if
+    there is one; never raises (a failure is recorded and returned) except on
+    KeyboardInterrupt or SIGTERM (:class:`~sphstudy.signals.Interrupted`), which leave
+    the dump for the next attempt.
 
     An unstable run keeps its result file (status ``unstable``).
     """
     from ..runner import run  # here, not at the top: loading a study must not load numba
 
     store = CaseStore(directory)
-    output, restart = store.partial_path(key), store.restart_path(key)
+    output, restart = store.result_path(key), store.restart_path(key)
     command = ["sphstudy", "study", f"case {key}"]
     try:
         with store.progress_writer(key) as report:
@@ -59,10 +64,9 @@ def run_case(spec_data: str, directory: str, key: str) -> dict[str, Any]:
                     raise
                 restart.unlink(missing_ok=True)  # a dump we cannot use
                 tree = run(spec, output, overwrite=True, progress=report, command=command)
-        with tree:  # read lazily from `output`: closed before the rename
+        with tree:
             a = dict(tree.attrs)
-        os.replace(output, store.result_path(key))
-        store.failure_path(key).unlink(missing_ok=True)
+        store.tidy(key)
         return {"status": str(a["status"]), "reason": str(a["reason"]),
                 "steps": int(a["steps"]), "wall_time": float(a["wall_time"]),
                 "particle_steps_per_second": float(a["particle_steps_per_second"])}
@@ -79,8 +83,8 @@ def run_cases(submit: Submit, completed: AsCompleted, store: CaseStore,
     """Submit :func:`run_case` for each ``key: spec JSON`` of `jobs` and report each
     result to `finished` as it comes; the one loop of the pool and of Dask.
 
-    A future that raises (the worker process died) is recorded as a failure. On an
-    interruption the cases not yet started are cancelled.
+    A future that raises (its worker process died, and its retry too) is recorded as a
+    failure. On an interruption the cases not yet started are cancelled.
     """
     futures = {submit(key, run_case, spec_data, str(store.directory), key): key
                for key, spec_data in jobs.items()}
@@ -92,6 +96,7 @@ def run_cases(submit: Submit, completed: AsCompleted, store: CaseStore,
             except Exception as exc:  # the worker process itself died
                 result = {"status": "failed", "reason": f"{type(exc).__name__}: {exc}"}
                 store.record_failure(key, result["reason"])
+                store.progress_path(key).unlink(missing_ok=True)
             finished(key, result)
     except BaseException:
         for future in futures:
@@ -100,12 +105,14 @@ def run_cases(submit: Submit, completed: AsCompleted, store: CaseStore,
 
 
 class Executor:
-    """Where cases run: a local pool of `workers` processes (default ``os.cpu_count()``;
-    each gets ``NUMBA_NUM_THREADS=1`` when there is more than one) or the Dask cluster
-    at `scheduler`. Opened at the first batch that has cases to run, with at most `size`
-    workers (default: that batch's cases), and closed when its ``with`` block ends;
-    batches may come from several threads at once. HDF5 is not thread-safe, so every
-    thread reading case files holds :attr:`reading` meanwhile."""
+    """Where cases run: a local :class:`~.pool.Pool` of `workers` processes (default
+    ``os.cpu_count()``; each gets ``NUMBA_NUM_THREADS=1`` when there is more than one)
+    or the Dask cluster at `scheduler`. Opened at the first batch that has cases to run,
+    with at most `size` workers (default: that batch's cases), and closed when its
+    ``with`` block ends: a block left by SIGINT or SIGTERM passes the signal on to the
+    busy workers and waits for their dumps. Batches may come from several threads at
+    once. HDF5 is not thread-safe, so every thread reading case files holds
+    :attr:`reading` meanwhile."""
 
     def __init__(self, workers: int | None = None, scheduler: str | None = None,
                  size: int | None = None):
@@ -114,7 +121,7 @@ class Executor:
         self.completed: AsCompleted | None = None
         self.reading = threading.RLock()
         self._lock = threading.Lock()
-        self._close: Callable[[], None] | None = None
+        self._close: Callable[[int | None], None] | None = None
 
     def open(self, jobs: int) -> None:
         """Start the pool or connect to the cluster, once; `jobs` sizes a pool without `size`."""
@@ -127,19 +134,18 @@ class Executor:
                 client = Client(self.scheduler)
                 self.submit = lambda key, fn, *args: client.submit(
                     fn, *args, key=f"sphstudy-case-{key}", pure=False)
-                self.completed, self._close = dask_completed, client.close
+                self.completed, self._close = dask_completed, lambda signum: client.close()
                 return
             workers = max(1, min(self.workers or os.cpu_count() or 1, self.size or jobs))
             # Spawned workers start a fresh interpreter, so numba reads NUMBA_NUM_THREADS
             # at import; workers are spawned as cases are submitted, so it stays set.
             previous = (_set_numba_threads("1") if workers > 1
                         else os.environ.get("NUMBA_NUM_THREADS"))
-            pool = ProcessPoolExecutor(max_workers=workers,
-                                       mp_context=multiprocessing.get_context("spawn"))
+            pool = Pool(workers)
 
-            def close() -> None:
+            def close(signum: int | None) -> None:
                 try:
-                    pool.shutdown(cancel_futures=True)
+                    pool.shutdown(signum)
                 finally:
                     _set_numba_threads(previous)
 
@@ -149,9 +155,11 @@ class Executor:
     def __enter__(self) -> Executor:
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
+                 tb: object) -> None:
         if self._close is not None:
-            self._close()
+            interrupted = isinstance(exc, KeyboardInterrupt)
+            self._close(getattr(exc, "signum", signal.SIGINT) if interrupted else None)
 
 
 def run_batch(executor: Executor, store: CaseStore, jobs: dict[str, str], *,

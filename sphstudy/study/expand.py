@@ -4,6 +4,9 @@ Every case is the base spec with its fields set, validated by ``parse_spec`` bef
 anything runs. Cases whose specs are the same run (equal ``RunSpec.canonical_json()``,
 in which the coupling is its normalised table) share one run; a case's key is the first
 16 hex digits of the sha256 of that JSON.
+
+The cases are counted, from the sizes of the axes, before any is made: a study of more
+than `MAX_CASES` is refused, and of more than a caller's `max_cases` a `TooManyCases`.
 """
 
 from __future__ import annotations
@@ -12,6 +15,8 @@ import copy
 import hashlib
 import itertools
 import json
+import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Union, get_args, get_origin
@@ -19,11 +24,42 @@ from typing import Annotated, Any, Union, get_args, get_origin
 from pydantic import BaseModel
 
 from ..spec import RunSpec, SpecError
+from ..spec.errors import format_path
 from ..spec.loading import load_yaml, parse_spec, read_text, validate_mapping
+from ..spec.types import json_problems
 from .spec import StudySpec
 
 #: Longest list of problems printed for failing cases (the rest are counted).
 MAX_CASE_PROBLEMS = 40
+#: Most cases a study may have, whatever the caller allows: a million run specs take
+#: minutes to validate and gigabytes to hold.
+MAX_CASES = 1_000_000
+
+
+class TooManyCases(SpecError):
+    """A study of more cases than the caller allows (`max_cases`): `count` says how many,
+    so that the caller can ask before expanding and running them."""
+
+    def __init__(self, count: int, limit: int, source: str | None = None):
+        self.count = count
+        self.limit = limit
+        super().__init__([("axes", _too_many(count, limit))], source)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self.count, self.limit, self.source))
+
+
+def _too_many(count: int, limit: int) -> str:
+    return f"the axes give {_count_text(count)} cases, more than the limit of {limit}"
+
+
+def _count_text(count: int) -> str:
+    """`count` as `1.2e+12` when large; exact for any int (float() would overflow)."""
+    if count < 10**6:
+        return str(count)
+    exponent = int(math.log10(count))  # log10 takes ints of any size
+    exponent += (10 ** (exponent + 1) <= count) - (10**exponent > count)
+    return f"{count // 10 ** (exponent - 1) / 10:.1f}e+{exponent:02d}"
 
 # --- expansion -------------------------------------------------------------------
 
@@ -86,7 +122,7 @@ class Study:
 
 
 def _short(value: Any) -> str:
-    text = json.dumps(value) if not isinstance(value, str) else value
+    text = json.dumps(value) if not isinstance(value, str) else value  # values are JSON
     return text if len(text) <= 40 else text[:37] + "..."
 
 
@@ -95,9 +131,12 @@ def case_key(spec: RunSpec) -> str:
     return hashlib.sha256(spec.canonical_json().encode()).hexdigest()[:16]
 
 
+_INDEX = re.compile(r"-?[0-9]{1,18}")
+
+
 def split_path(path: str) -> list[str | int]:
-    """The parts of a dotted field path, list indexes as integers."""
-    return [int(p) if p.lstrip("-").isdigit() else p for p in path.split(".")]
+    """The parts of a dotted field path, list indexes (ASCII digits) as integers."""
+    return [int(p) if _INDEX.fullmatch(p) else p for p in path.split(".")]
 
 
 def _unwrap(annotation: Any) -> list[Any]:
@@ -162,17 +201,35 @@ def field_path_problem(path: str, base: dict[str, Any]) -> str | None:
 
 def set_field(data: dict[str, Any], path: str, value: Any) -> None:
     """Set `value` (a copy) at the dotted `path` of a run-spec mapping, making the
-    mappings on the way."""
+    mappings on the way; a `SpecError` at `path` where a list or a value is in the way
+    (another field set before made it so)."""
     *parents, last = split_path(path)
     node: Any = data
-    for part in parents:
+    for depth, part in enumerate(parents):
         if isinstance(node, dict):
             if not isinstance(node.get(part), (dict, list)):
                 node[part] = {}
             node = node[part]
-        else:
+        elif _is_index(node, part):
             node = node[part]
+        else:
+            raise _in_the_way(path, parents[:depth], node, part)
+    if not (isinstance(node, dict) or _is_index(node, last)):
+        raise _in_the_way(path, parents, node, last)
     node[last] = copy.deepcopy(value)
+
+
+def _is_index(node: Any, part: str | int) -> bool:
+    return isinstance(node, list) and isinstance(part, int) and -len(node) <= part < len(node)
+
+
+def _in_the_way(path: str, walked: list[str | int], node: Any, part: str | int) -> SpecError:
+    where = format_path(walked) or "the run spec"
+    if isinstance(node, list):
+        what = f"a list of {len(node)} items, which has no item {part!r}"
+    else:
+        what = f"a {type(node).__name__}, which has no field {part!r}"
+    return SpecError([(path, f"cannot be set: {where} is {what}")])
 
 
 _RESERVED = {"time", "region", "axis", "group", "group_pair", "count", "component", "case"}
@@ -205,10 +262,32 @@ def _dimension_names(spec: StudySpec) -> tuple[list[tuple[str, list[int]]], dict
     return dims, coord
 
 
+def count_cases(spec: StudySpec) -> int:
+    """How many cases `spec` has (duplicates included), from the sizes of its axes and
+    its named cases, without making any value."""
+    count = max(len(spec.cases), 1)
+    for _, members in _dimension_names(spec)[0]:
+        count *= spec.axes[members[0]].size
+    return count
+
+
+def _check_count(spec: StudySpec, source: str | None, max_cases: int | None) -> None:
+    count = count_cases(spec)
+    if count > MAX_CASES:
+        raise SpecError([("axes", _too_many(count, MAX_CASES) + " cases a study may have")],
+                        source)
+    if max_cases is not None and count > max_cases:
+        raise TooManyCases(count, max_cases, source)
+
+
 def expand_study(spec: StudySpec, base: dict[str, Any] | None, source: str | None = None,
-                 case_bases: list[dict[str, Any]] | None = None) -> Study:
+                 case_bases: list[dict[str, Any]] | None = None, *,
+                 max_cases: int | None = None) -> Study:
     """Every case of `spec` over the `base` run-spec mapping (and the bases of its named
-    cases, `case_bases`, one per `spec.cases`); a `SpecError` lists all problems."""
+    cases, `case_bases`, one per `spec.cases`); a `SpecError` lists all problems.
+
+    More than `max_cases` cases (when given) is a `TooManyCases`, more than `MAX_CASES`
+    a `SpecError`, both before any case is made."""
     problems: list[tuple[str, str]] = []
     case_bases = case_bases or []
     bases = case_bases or [base]
@@ -228,13 +307,14 @@ def expand_study(spec: StudySpec, base: dict[str, Any] | None, source: str | Non
         seen_fields.setdefault(axis.field, i)
     dim_groups, coord = _dimension_names(spec)
     for name, members in dim_groups:
-        lengths = {spec.axes[i].field: len(spec.axes[i].resolved_values()) for i in members}
+        lengths = {spec.axes[i].field: spec.axes[i].size for i in members}
         if len(set(lengths.values())) > 1:
             detail = ", ".join(f"{f} has {n}" for f, n in lengths.items())
             problems.append((f"axes.{members[0]}.zip",
                              f"zipped axes of {name!r} must have equal lengths ({detail})"))
     if problems:
         raise SpecError(problems, source)
+    _check_count(spec, source, max_cases)
 
     dims = [Dimension(name, [spec.axes[i].field for i in members],
                       {spec.axes[i].field: spec.axes[i].resolved_values() for i in members},
@@ -250,18 +330,9 @@ def expand_study(spec: StudySpec, base: dict[str, Any] | None, source: str | Non
     for index in itertools.product(*(range(d.size) for d in dims)):
         values = {f: d.values[f][k] for d, k in zip(dims, index) for f in d.fields}
         values = {f: values[f] for f in order}
-        if spec.cases:
-            entry = spec.cases[index[0]]
-            data = copy.deepcopy(case_bases[index[0]])
-            for f, v in entry.set.items():
-                set_field(data, f, v)
-        else:
-            data = copy.deepcopy(base)
-        for f, v in values.items():
-            if f != "case":
-                set_field(data, f, v)
         label = ", ".join(f"{f}={_short(v)}" for f, v in values.items())
         try:
+            data = _case_data(spec, index, values, base, case_bases)
             run_spec = parse_spec(data)
         except SpecError as exc:
             for path, reason in exc.problems:
@@ -277,26 +348,63 @@ def expand_study(spec: StudySpec, base: dict[str, Any] | None, source: str | Non
     return Study(spec, source, base, dims, cases)
 
 
+def _case_data(spec: StudySpec, index: tuple[int, ...], values: dict[str, Any],
+               base: dict[str, Any] | None, case_bases: list[dict[str, Any]]) -> dict[str, Any]:
+    """The run-spec mapping of one case: its base with the case's and the axes' fields set."""
+    if spec.cases:
+        data = copy.deepcopy(case_bases[index[0]])
+        for f, v in spec.cases[index[0]].set.items():
+            set_field(data, f, v)
+    else:
+        data = copy.deepcopy(base)
+    for f, v in values.items():
+        if f != "case":
+            set_field(data, f, v)
+    return data
+
+
 def load_base(ref: str | dict[str, Any], base_dir: str | Path | None, source: str | None,
-               loc: str) -> dict[str, Any]:
-    """A base run-spec mapping from a path (relative to `base_dir`) or a mapping, checked
-    to be a valid spec itself (its own errors name its own file)."""
-    if not isinstance(ref, str):
-        return copy.deepcopy(ref)
-    base_path = Path(base_dir or ".") / ref
-    base_source = str(base_path)
-    base = load_yaml(read_text(base_path, "run spec"), base_source)
-    if not isinstance(base, dict):
-        raise SpecError([(loc, f"{base_source} does not hold a mapping of spec fields")], source)
+              loc: str) -> dict[str, Any]:
+    """A base run-spec mapping from a path (relative to `base_dir`) or a mapping; a file
+    is checked to be a valid spec itself, its problems (naming it) put under `loc`.
+    Either must hold only what JSON can (it is sent to workers as JSON)."""
+    if isinstance(ref, str):
+        path = Path(base_dir or ".") / ref
+        base_source: str | None = str(path)
+        base = _base_file(path, source, loc)
+    else:
+        base_source, base = None, copy.deepcopy(ref)
+    problems = [(_under(loc, base_source, inner), reason)
+                for inner, reason in json_problems(base)]
+    if problems:
+        raise SpecError(problems, source)
+    return base
+
+
+def _base_file(path: Path, source: str | None, loc: str) -> dict[str, Any]:
+    """The mapping of the run-spec file `path`, valid as a spec; its problems under `loc`."""
+    base_source = str(path)
     try:
+        base = load_yaml(read_text(path, "run spec"), base_source)
+        if not isinstance(base, dict):
+            raise SpecError([("", "does not hold a mapping of spec fields")], base_source)
         parse_spec(base, base_source)
     except SpecError as exc:
         raise SpecError([(loc, line) for line in exc.lines()], source) from None
     return base
 
 
-def parse_study(data: Any, source: str | None = None, base_dir: str | Path | None = None) -> Study:
-    """Validate and expand already-parsed study data; `base_dir` resolves base paths."""
+def _under(loc: str, base_source: str | None, inner: tuple[str | int, ...]) -> str:
+    """A path inside a base: under `loc` for a mapping, or naming its file."""
+    if base_source is None:
+        return ".".join(filter(None, (loc, format_path(inner))))
+    return f"{loc}: {base_source}: {format_path(inner)}"
+
+
+def parse_study(data: Any, source: str | None = None, base_dir: str | Path | None = None, *,
+                max_cases: int | None = None) -> Study:
+    """Validate and expand already-parsed study data; `base_dir` resolves base paths.
+    More than `max_cases` cases (when given) is a `TooManyCases`."""
     spec = validate_mapping(StudySpec, data, source, "study")
     base = None if spec.base is None else load_base(spec.base, base_dir, source, "base")
     loaded: dict[str, dict[str, Any]] = {}  # cases sharing a base file read it once
@@ -310,12 +418,14 @@ def parse_study(data: Any, source: str | None = None, base_dir: str | Path | Non
             case_bases.append(copy.deepcopy(loaded[entry.base]))
         else:
             case_bases.append(load_base(entry.base, base_dir, source, f"cases.{i}.base"))
-    return expand_study(spec, base, source, case_bases)
+    return expand_study(spec, base, source, case_bases, max_cases=max_cases)
 
 
-def load_study(path: str | Path) -> Study:
-    """Read, validate and expand a YAML study spec; a `SpecError` names every problem."""
+def load_study(path: str | Path, *, max_cases: int | None = None) -> Study:
+    """Read, validate and expand a YAML study spec; a `SpecError` names every problem,
+    a `TooManyCases` a study of more than `max_cases` cases (when given)."""
     source = str(path)
     text = read_text(path, "study")
-    return parse_study(load_yaml(text, source), source, Path(path).parent)
+    return parse_study(load_yaml(text, source), source, Path(path).parent,
+                       max_cases=max_cases)
 

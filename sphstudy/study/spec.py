@@ -10,12 +10,14 @@ of its own with fields ``set`` on it) form one more dimension, ``case``, in fron
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ..spec.errors import SpecProblems
+from ..spec.types import JsonData, Real
 
 __all__ = ["Axis", "Range", "StudyCase", "StudySpec"]
 
@@ -29,9 +31,17 @@ class _Model(BaseModel):
 class Range(_Model):
     """`num` evenly spaced values from `start` to `stop`, both included."""
 
-    start: float = Field(description="First value.")
-    stop: float = Field(description="Last value.")
+    start: Real = Field(description="First value.")
+    stop: Real = Field(description="Last value.")
     num: Annotated[int, Field(ge=1)] = Field(description="Number of values (at least 1).")
+
+    @model_validator(mode="after")
+    def _finite_width(self) -> Range:
+        # numpy would fill the values with inf and nan
+        if not math.isfinite(self.stop - self.start):
+            raise ValueError("start and stop are too far apart: stop - start is not a "
+                             "finite number")
+        return self
 
 
 class Axis(_Model):
@@ -47,8 +57,9 @@ class Axis(_Model):
         "`particles.nparticles`, `regions.projectile.velocity`, list items by index).",
         min_length=1,
     )
-    values: list[Any] | None = Field(
-        default=None, description="The values of the field, in order (any YAML values)."
+    values: list[JsonData] | None = Field(
+        default=None, description="The values of the field, in order (strings, numbers, "
+        "booleans, null, lists and mappings: what JSON holds)."
     )
     linspace: Range | None = Field(
         default=None, description="Evenly spaced values from start to stop (numpy.linspace)."
@@ -77,8 +88,15 @@ class Axis(_Model):
             raise ValueError("logspace start and stop must both be positive")
         return self
 
+    @property
+    def size(self) -> int:
+        """How many values this axis sweeps, counted without making them."""
+        if self.values is not None:
+            return len(self.values)
+        return (self.linspace or self.logspace).num
+
     def resolved_values(self) -> list[Any]:
-        """The list of values this axis sweeps."""
+        """The list of values this axis sweeps (:attr:`size` of them: count first)."""
         if self.values is not None:
             return list(self.values)
         if self.linspace is not None:
@@ -98,7 +116,7 @@ class StudyCase(_Model):
         description="Its base run spec (a path relative to the study file, or a mapping); "
         "absent means the study's `base`.",
     )
-    set: dict[str, Any] = Field(
+    set: dict[str, JsonData] = Field(
         default={}, description="Dotted run-spec fields and the values this case gives them."
     )
 

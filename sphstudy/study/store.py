@@ -2,9 +2,11 @@
 
 ``DIR/cases/<key>.nc`` is a case's result, ``<key>.failed.json`` the record of a case
 that raised or whose worker died, ``<key>.progress.json`` how far a running case is
-(removed when it ends), and the runner's restart dump sits beside the result. Every
-path is spelled here only, and every file the store writes goes through
-:mod:`sphstudy.io.atomic`, so a reader never sees half of one.
+(removed when it ends), and the runner's unfinished result (``<key>.nc.part``) and
+restart dump (``<key>.nc.restart``) sit beside the result while it runs. A case that
+finishes leaves its result only (:meth:`CaseStore.tidy`). Every path is spelled here
+only, and every file the store writes goes through :mod:`sphstudy.io.atomic`, so a
+reader never sees half of one.
 
 Importing this module never loads numba: collecting and reporting read case status.
 """
@@ -66,16 +68,19 @@ class CaseStore:
     def progress_path(self, key: str) -> Path:
         return self.cases / f"{key}{_PROGRESS}"
 
-    def partial_path(self, key: str) -> Path:
-        """Where case `key` streams its result while it runs; renamed to
-        :meth:`result_path` once finished, so a result in ``cases/`` is a finished one."""
-        return self.cases / f"{key}.nc.part"
-
     def restart_path(self, key: str) -> Path:
         """The runner's restart dump of case `key` (the runner owns that name)."""
         from ..runner import restart_path  # imports numba: only for running cases
 
-        return restart_path(self.partial_path(key))
+        return restart_path(self.result_path(key))
+
+    def tidy(self, key: str) -> None:
+        """Remove what a finished case no longer needs: its failure record, its progress
+        file and the temporaries of writes that a killed worker left half-done."""
+        self.failure_path(key).unlink(missing_ok=True)
+        self.progress_path(key).unlink(missing_ok=True)
+        for stale in self.cases.glob(f".{key}.*.tmp"):
+            stale.unlink(missing_ok=True)
 
     def read_status(self, key: str) -> dict[str, Any] | None:
         """The summary attrs of the finished case `key`, or None if its result file is
