@@ -2,7 +2,8 @@
 (``regression_cases.py``), exactly. Recorded before the restructuring of the package;
 re-recorded for issue 12, where only the runs at factors outside [0, 1] changed their
 physics (the stress-only weighting) and every run its ``max_energy_error`` (taken over
-the energy of the earlier checks)."""
+the energy of the earlier checks); re-recorded for issue 13, which added the summary's
+``warnings`` attribute and changed nothing else (checked key by key)."""
 
 import json
 
