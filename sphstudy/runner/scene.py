@@ -152,7 +152,8 @@ def _check_probes(probes, points, h):
     problems = []
     for i, probe in enumerate(probes):
         where = np.asarray(probe.position[: points.shape[1]], dtype=float)
-        distance = np.sqrt(((points - where) ** 2).sum(axis=1))
+        with np.errstate(over="ignore"):  # a point at 1e200: infinitely far, no warning
+            distance = np.sqrt(((points - where) ** 2).sum(axis=1))
         j = int(np.argmin(distance - SUPPORT * h))
         if distance[j] > SUPPORT * h[j]:
             problems.append((f"output.probes.{i}.position",
