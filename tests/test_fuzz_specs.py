@@ -408,28 +408,25 @@ def _fuzz_one(kind: str, tree: Path, tally: Counter, draw: Any) -> None:
         path.unlink()
 
 
-def _examples(kind: str, table: dict[str, int], base: settings) -> settings:
-    return settings(base, max_examples=table[kind])
-
-
-@pytest.mark.parametrize("kind", KINDS)
-def test_fuzzed_specs_are_valid_or_spec_errors(kind, tree, tally):
-    """A few hundred mutants, the same ones every run (derandomized)."""
-    @_examples(kind, CI_EXAMPLES, CI)
+def _fuzz(kind: str, tree: Path, tally: Counter, examples: dict[str, int],
+          base: settings) -> None:
+    """Judge `examples[kind]` mutants of `kind` under the settings `base`."""
+    @settings(base, max_examples=examples[kind])
     @given(st.data())
     def fuzz(data):
         _fuzz_one(kind, tree, tally, data.draw)
 
     fuzz()
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_fuzzed_specs_are_valid_or_spec_errors(kind, tree, tally):
+    """A few hundred mutants, the same ones every run (derandomized)."""
+    _fuzz(kind, tree, tally, CI_EXAMPLES, CI)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", KINDS)
 def test_many_fuzzed_specs_are_valid_or_spec_errors(kind, tree, tally):
     """Thousands of mutants, new ones every run."""
-    @_examples(kind, SLOW_EXAMPLES, SLOW)
-    @given(st.data())
-    def fuzz(data):
-        _fuzz_one(kind, tree, tally, data.draw)
-
-    fuzz()
+    _fuzz(kind, tree, tally, SLOW_EXAMPLES, SLOW)
