@@ -22,6 +22,7 @@ Exit codes:
 
 import functools
 import os
+import signal
 import sys
 import tempfile
 import threading
@@ -70,7 +71,7 @@ def command(*args, **kwargs):
                     click.exceptions.Abort):
                 raise
             except KeyboardInterrupt as exc:
-                err.print(f"{_stopped(exc)} before anything was kept", markup=False)
+                err.print(_stopped(exc), markup=False)
                 raise typer.Exit(signals.exit_code(exc))
             except WriteError as exc:
                 _error(str(exc))
@@ -96,8 +97,13 @@ def _warn(line):
     err.print(Text.assemble(("warning", "yellow"), ": ", line), highlight=False, soft_wrap=True)
 
 
+def _first_line(exc):
+    """An exception's message up to its first line break (xarray's run on with links)."""
+    return (str(exc).splitlines() or [type(exc).__name__])[0]
+
+
 def _stopped(exc):
-    return "terminated (SIGTERM)" if getattr(exc, "signum", None) == signals.signal.SIGTERM \
+    return "terminated (SIGTERM)" if getattr(exc, "signum", None) == signal.SIGTERM \
         else "interrupted"
 
 
@@ -322,8 +328,8 @@ def plot(
         raise typer.Exit(EXIT_SPEC)
     try:
         paths = plot_result(result, out_dir=out_dir, color=color, times=time_, history=history)
-    except ValueError as exc:
-        _error(f"{result}: {exc}")
+    except (OSError, ValueError) as exc:  # not a netCDF file, or not a result's
+        _error(f"{result}: {_first_line(exc)}")
         raise typer.Exit(EXIT_SPEC)
     for path in paths:
         typer.echo(str(path))
@@ -408,7 +414,11 @@ def report(directory: Path = typer.Argument(..., help="Study directory (holding 
     if not study_path(directory).is_file():
         _error(f"{study_path(directory)}: file not found")
         raise typer.Exit(EXIT_SPEC)
-    ds = open_study(directory)
+    try:
+        ds = open_study(directory)
+    except (OSError, ValueError) as exc:  # not a netCDF file, or not a study's
+        _error(f"{study_path(directory)}: cannot be read as a study dataset ({_first_line(exc)})")
+        raise typer.Exit(EXIT_SPEC)
     console = Console(width=200)
     console.print(case_table(ds))
     table = convergence_table(ds)

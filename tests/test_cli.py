@@ -488,3 +488,12 @@ def test_a_study_of_more_than_10000_cases_asks_for_yes_before_anything_runs(tmp_
     assert result.output == (f"error: {study}: the study has 10,100 cases, more than 10,000; "
                              "pass --yes to run them\n")
     assert not (tmp_path / "out").exists()
+
+
+def test_report_and_plot_of_files_that_are_not_results_are_one_line(tmp_path, cli):
+    (tmp_path / "study.nc").write_bytes(b"\x89HDF\r\n\x1a\n" + bytes(100))
+    (tmp_path / "run.nc").write_text("not netCDF")
+    for result in (cli("report", tmp_path), cli("plot", tmp_path / "run.nc")):
+        assert result.exit_code == 1, result.output
+        assert result.output.startswith("error: ") and "Traceback" not in result.output
+        assert len(result.output.strip().splitlines()) == 1
