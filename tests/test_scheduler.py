@@ -262,3 +262,39 @@ class _KillAtHalf:
         if '"factor": 0.5' in spec_data:
             os.kill(os.getpid(), signal.SIGKILL)
         return run_case(spec_data, directory, key)
+
+
+@pytest.mark.slow
+def test_a_dask_worker_killed_mid_case_costs_nothing_but_time(long_study, tmp_path):
+    """On Dask, worker loss is Dask's own business: the nanny restarts the worker, the
+    scheduler reschedules its task, and the case resumes from its restart dump."""
+    distributed = pytest.importorskip("distributed")
+    import threading
+
+    path, reference = long_study
+    out = tmp_path / "dask"
+    store = CaseStore(out)
+    killed = []
+
+    def kill_one_worker(pid):
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline and not killed:
+            if store.cases.is_dir() and any(_dumped_step(d) for d in
+                                            store.cases.glob("*.nc.restart")):
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+            time.sleep(0.01)
+
+    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
+                                  dashboard_address=None,
+                                  env={"NUMBA_NUM_THREADS": "1"}) as cluster:
+        with distributed.Client(cluster) as client:
+            pid = next(iter(client.run(os.getpid).values()))
+        watcher = threading.Thread(target=kill_one_worker, args=(pid,), daemon=True)
+        watcher.start()
+        outcome = run_study(load_study(path), out, scheduler=cluster.scheduler_address)
+        watcher.join()
+    assert killed, "no restart dump appeared before the study ended"
+    assert outcome.failed == 0 and outcome.ran == len(FACTORS)
+    with open_study(out) as ds:
+        xr.testing.assert_equal(timing_free(ds), reference)
