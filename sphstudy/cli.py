@@ -43,7 +43,7 @@ from .runner import partial_path, restart_path, run as run_spec
 from .runner.scene import build_scene
 from .schema import write_schemas
 from .spec import SpecError, load_spec
-from .spec.loading import load_yaml, read_text
+from .spec.loading import file_kind, load_yaml, read_text
 
 #: The committed JSON Schema directory (specs written here point at it).
 SCHEMA_DIR = Path(__file__).resolve().parents[1] / "schemas"
@@ -149,26 +149,12 @@ def _load(path):
     return spec, scene
 
 
-#: The files `validate` knows, told apart by a top-level key only that kind has.
-_KIND_KEYS = (("fit", "parameters"), ("study", "axes"), ("study", "cases"))
-
-
-def _kind_of(path):
-    """``run``, ``study`` or ``fit``: which kind of the project's YAML files `path` holds."""
-    data = load_yaml(read_text(path, "YAML"), str(path))
-    if isinstance(data, dict):
-        for kind, key in _KIND_KEYS:
-            if key in data:
-                return kind
-    return "run"
-
-
 @command()
 def validate(spec: Path = typer.Argument(..., help="Run, study or fit spec (YAML).")):
     """Check a run spec (particles included), a study spec (its cases and unique runs,
     each run's particles) or a fit spec, and print what it holds; nothing runs."""
     try:
-        kind = _kind_of(spec)
+        kind = file_kind(load_yaml(read_text(spec, "YAML"), str(spec)))
     except SpecError as exc:
         _fail(exc, spec)
     {"run": _validate_run, "study": _validate_study, "fit": _validate_fit}[kind](spec)

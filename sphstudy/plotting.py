@@ -27,6 +27,8 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from .io.atomic import write_with
+
 __all__ = ["plot_history", "plot_result", "plot_snapshots"]
 
 #: Default history curves.
@@ -51,9 +53,14 @@ def save_figures(directory: str | Path, figures: Sequence[tuple[str, Figure | No
     for name, fig in figures:
         if fig is not None:
             path = Path(directory) / f"{name}.png"
-            fig.savefig(path, dpi=120)
+            save_figure(fig, path, dpi=120)
             written.append(path)
     return written
+
+
+def save_figure(fig: Figure, path: Path, **kwargs: Any) -> None:
+    """Write `fig` to `path` atomically, in the format its suffix names."""
+    write_with(path, lambda tmp: fig.savefig(tmp, format=path.suffix.lstrip("."), **kwargs))
 
 
 def new_figure(**kwargs: Any) -> Figure:
@@ -513,13 +520,13 @@ def plot_result(path: str | Path, out_dir: str | Path | None = None, color: str 
         if "position" in snaps and snaps.sizes.get("time", 0) > 0:
             fig = plot_snapshots(tree, color=color, times=list(times) if times else None)
             target = out / f"{path.stem}_snapshots_{color}.{fmt}"
-            fig.savefig(target)
+            save_figure(fig, target)
             written.append(target)
         hist = _group(tree, "history")
         names = list(history) if history else [v for v in DEFAULT_HISTORY if v in hist]
         if hist.sizes.get("time", 0) > 0 and names:
             fig = plot_history(tree, names)
             target = out / f"{path.stem}_history.{fmt}"
-            fig.savefig(target)
+            save_figure(fig, target)
             written.append(target)
     return written

@@ -13,6 +13,7 @@ from typing import Any
 from pydantic import BaseModel
 
 from .fit.spec import FitSpec
+from .io.atomic import write_text
 from .spec import RunSpec
 from .study.spec import StudySpec
 
@@ -46,6 +47,6 @@ def write_schemas(directory: str | Path) -> list[Path]:
     written = []
     for name, text in render_schemas().items():
         path = directory / name
-        path.write_text(text, encoding="utf-8")
+        write_text(path, text)
         written.append(path)
     return written

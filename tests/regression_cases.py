@@ -19,6 +19,7 @@ import yaml
 
 from sphstudy.runner import run
 from sphstudy.spec import load_spec, parse_spec
+from sphstudy.spec.loading import file_kind
 from sphstudy.study import load_study
 
 REPO = Path(__file__).resolve().parents[1]
@@ -37,12 +38,12 @@ def runs():
     """(name, run-spec mapping) of every run spec and every study case in studies/."""
     for path in sorted(STUDIES.rglob("*.yaml")):
         rel = path.relative_to(STUDIES).as_posix()
-        data = yaml.safe_load(path.read_text())
-        if "axes" in data or "cases" in data:
+        kind = file_kind(yaml.safe_load(path.read_text()))
+        if kind == "study":
             study = load_study(path)
             for case in study.cases:
                 yield f"{rel}: {case.label()}", case.data
-        elif "dimension" in data:
+        elif kind == "run":
             yield rel, json.loads(load_spec(path).to_json())
 
 

@@ -35,7 +35,7 @@ from hypothesis import strategies as st
 from sphstudy.fit import load_fit
 from sphstudy.runner import geometry, scene
 from sphstudy.spec import MAX_PARTICLES, SpecError, load_spec
-from sphstudy.spec.loading import SpecDumper, SpecLoader
+from sphstudy.spec.loading import SpecDumper, SpecLoader, file_kind
 from sphstudy.study import load_study
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
@@ -63,21 +63,13 @@ CI_EXAMPLES = {"run": 140, "study": 100, "fit": 60}
 SLOW_EXAMPLES = {"run": 2500, "study": 1500, "fit": 1000}
 
 
-def _kind(data: Any) -> str:
-    if isinstance(data, dict) and "parameters" in data:
-        return "fit"
-    if isinstance(data, dict) and ("axes" in data or "cases" in data):
-        return "study"
-    return "run"
-
-
 def _originals() -> dict[str, dict[str, tuple[bytes, Any]]]:
     """kind -> relative path -> (bytes, parsed data) of every YAML file in studies/."""
     out: dict[str, dict[str, tuple[bytes, Any]]] = {"run": {}, "study": {}, "fit": {}}
     for path in sorted(STUDIES.rglob("*.yaml")):
         raw = path.read_bytes()
         data = yaml.load(raw.decode("utf-8"), Loader=SpecLoader)
-        out[_kind(data)][path.relative_to(STUDIES).as_posix()] = (raw, data)
+        out[file_kind(data)][path.relative_to(STUDIES).as_posix()] = (raw, data)
     return out
 
 

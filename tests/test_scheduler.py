@@ -224,7 +224,7 @@ def test_a_dying_worker_costs_only_its_task_and_is_retried_once(tmp_path):
         pool.shutdown()
 
 
-def test_a_task_that_raises_keeps_its_worker(tmp_path):
+def test_a_task_that_raises_keeps_its_worker():
     pool = Pool(1)
     try:
         with pytest.raises(ZeroDivisionError):

@@ -14,13 +14,12 @@ import sphstudy
 from sphstudy.runner.scene import build_scene
 from sphstudy.fit import load_fit
 from sphstudy.spec import SpecError
+from sphstudy.spec.loading import file_kind
 from sphstudy.study import MAX_CASES, TooManyCases, load_study
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 def _kind(path):
-    """Which spec a file is, from the schema its first line names."""
-    first = path.read_text().splitlines()[0]
-    return next((k for k in ("study", "fit") if f"{k}_spec.schema.json" in first), "run")
+    return file_kind(yaml.safe_load(path.read_text()))
 
 
 SPECS = sorted(p for p in STUDIES.glob("**/*.yaml") if _kind(p) == "run")
@@ -30,6 +29,13 @@ FIT_SPECS = sorted(p for p in STUDIES.glob("**/*.yaml") if _kind(p) == "fit")
 
 def test_there_are_studies():
     assert len(SPECS) >= 4
+
+
+@pytest.mark.parametrize("path", sorted(STUDIES.glob("**/*.yaml")), ids=lambda p: p.name)
+def test_every_spec_file_names_the_schema_of_its_kind(path):
+    first = path.read_text().splitlines()[0]
+    assert first.startswith("# yaml-language-server: $schema=")
+    assert first.endswith(f"/{_kind(path)}_spec.schema.json")
 
 
 @pytest.mark.parametrize("path", SPECS, ids=lambda p: p.name)

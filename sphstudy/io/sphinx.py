@@ -75,7 +75,7 @@ from typing import Any
 import yaml
 
 from ..spec import RunSpec, SpecError
-from ..spec.loading import SpecDumper, parse_spec, read_text
+from ..spec.loading import SpecDumper, parse_spec, read_text, universal_newlines
 
 __all__ = ["NO_COUNTERPART", "WARNINGS", "import_deck", "import_file", "render_spec_yaml"]
 
@@ -931,7 +931,7 @@ def _lines(text: str) -> str:
     """`text` without a leading byte-order mark and with CR LF and lone CR line ends as
     LF (Python's universal newlines), so that a deck saved on Windows or an old Mac has
     its `//` comments end, and its lines counted, where an editor shows them."""
-    return text.removeprefix("\ufeff").replace("\r\n", "\n").replace("\r", "\n")
+    return universal_newlines(text.removeprefix("\ufeff"))
 
 
 def _import(text: str, source: str) -> tuple[dict[str, Any], RunSpec, list[str]]:

@@ -35,7 +35,7 @@ from .models import RunSpec
 M = TypeVar("M", bound=pydantic.BaseModel)
 
 __all__ = ["MAX_ALIAS_NODES", "MAX_DEPTH", "MAX_SPEC_BYTES", "SpecDumper", "SpecLoader",
-           "dump_spec", "load_spec", "load_yaml", "parse_spec"]
+           "dump_spec", "file_kind", "load_spec", "load_yaml", "parse_spec"]
 
 #: Deepest nesting of mappings and lists, counted through aliases: a spec needs fewer
 #: than ten levels; deeper input would exhaust the recursion of the YAML composer.
@@ -270,17 +270,35 @@ def read_text(path: str | Path, what: str = "spec") -> str:
         if len(data) > MAX_SPEC_BYTES:
             raise SpecError([("", f"larger than {MAX_SPEC_BYTES} bytes, too large for a "
                                   f"{what} file")], source)
-        # newlines translated as a file opened in text mode would
-        return data.decode("utf-8").replace("\r\n", "\n").replace("\r", "\n")
+        return universal_newlines(data.decode("utf-8"))
     except FileNotFoundError:
         raise SpecError([("", "file not found")], source) from None
     except UnicodeDecodeError as exc:
         raise SpecError([("", f"not UTF-8 text ({exc.reason} at byte {exc.start}, "
-                              f"{_byte_position(exc.object, exc.start)})")], source) from None
+                              f"{_position(exc.object, exc.start)})")], source) from None
     except ValueError as exc:  # a NUL or an unpaired surrogate in the path
         raise SpecError([("", f"not a usable file name: {exc}")], source) from None
     except OSError as exc:
         raise SpecError([("", f"cannot read the file: {exc.strerror or exc}")], source) from None
+
+
+#: Which of the project's YAML files a mapping is, told by a top-level key only that kind
+#: has; any other mapping is a run spec.
+_KIND_KEYS = (("fit", "parameters"), ("study", "axes"), ("study", "cases"))
+
+
+def file_kind(data: Any) -> str:
+    """``run``, ``study`` or ``fit``: the kind of spec file whose parsed YAML is `data`."""
+    if isinstance(data, dict):
+        for kind, key in _KIND_KEYS:
+            if key in data:
+                return kind
+    return "run"
+
+
+def universal_newlines(text: str) -> str:
+    """`text` with CR LF and lone CR line ends as LF, as a file opened in text mode reads."""
+    return text.replace("\r\n", "\n").replace("\r", "\n")
 
 
 def not_a_regular_file(path: str | Path, what: str) -> str | None:
@@ -298,9 +316,11 @@ def not_a_regular_file(path: str | Path, what: str) -> str | None:
     return None
 
 
-def _byte_position(data: bytes, offset: int) -> str:
-    line = data.count(b"\n", 0, offset) + 1
-    column = offset - (data.rfind(b"\n", 0, offset) + 1) + 1
+def _position(data: str | bytes, offset: int) -> str:
+    """``line L, column C`` of the character or byte at `offset` of `data`."""
+    newline = b"\n" if isinstance(data, bytes) else "\n"
+    line = data.count(newline, 0, offset) + 1
+    column = offset - (data.rfind(newline, 0, offset) + 1) + 1
     return f"line {line}, column {column}"
 
 
@@ -340,9 +360,7 @@ def dump_spec(spec: RunSpec) -> str:
 def _reader_reason(exc: yaml.reader.ReaderError, text: str) -> str:
     """PyYAML's reason for a character it refuses, at its line and column in `text`."""
     code = exc.character if isinstance(exc.character, int) else ord(exc.character)
-    line = text.count("\n", 0, exc.position) + 1
-    column = exc.position - (text.rfind("\n", 0, exc.position) + 1) + 1
-    return (f"invalid YAML at line {line}, column {column}: character #x{code:04x} is "
+    return (f"invalid YAML at {_position(text, exc.position)}: character #x{code:04x} is "
             f"not allowed ({exc.reason})")
 
 
