@@ -2,9 +2,10 @@
 
 For each particle count (about 3k, 30k, 300k by default) and thread count (1 and 2) it
 runs the seed scene (iron cone on iron cylinder struck by an aluminium plate; strength,
-two groups, partial disconnect 0.5) and the same particles as a fluid without groups,
-for a fixed number of steps from the start (the plate entering contact), each repeat in
-a fresh process with the two scenes alternating, and prints medians over the repeats of
+two groups, partial disconnect 0.5), the same scene with the gradient correction, and the
+same particles as a fluid without groups, for a fixed number of steps from the start
+(the plate entering contact), each repeat in a fresh process with the scenes
+alternating, and prints medians over the repeats of
 particle-steps/s, pair evaluations/s, mean neighbours, seconds per step by phase
 (neighbour search, pair loop, point-wise update, output) and peak memory per particle,
 then the ratios the performance targets are stated in; once, the compile time on an
@@ -51,14 +52,21 @@ def machine() -> str:
             f"numba {numba.__version__}")
 
 
-def scene_spec(n: int, fluid: bool):
-    """The seed scene at ``n`` particles (partial 0.5), or its particles as a fluid."""
+#: The scenes a row is measured for: the seed scene, with the gradient correction, fluid.
+SCENES = ("solid", "corrected", "fluid")
+LABELS = {"solid": "solid+disconn", "corrected": "  + correction", "fluid": "fluid, no grp"}
+
+
+def scene_spec(n: int, scene: str):
+    """The seed scene at ``n`` particles (partial 0.5), with the gradient correction, or
+    its particles as a fluid."""
     import sphstudy
 
     data = sphstudy.load_spec(SEED).model_dump(by_alias=True, exclude_none=True)
     data["particles"] = {"nparticles": n}
     data["output"] = {"history": {"interval": data["control"]["max_time"] / 2000}}
-    if fluid:
+    data["gradient_correction"] = scene == "corrected"
+    if scene == "fluid":
         data["groups"] = {}
         data["coupling"] = {}
         data["materials"]["strength"] = {}
@@ -69,7 +77,7 @@ def scene_spec(n: int, fluid: bool):
     return sphstudy.parse_spec(data)
 
 
-def worker(n: int, threads: int, steps: int, repeats: int, fluid: bool) -> dict:
+def worker(n: int, threads: int, steps: int, repeats: int, scene: str) -> dict:
     """Runs in its own process: the measurements of one scene at one thread count."""
     import numba
 
@@ -86,14 +94,14 @@ def worker(n: int, threads: int, steps: int, repeats: int, fluid: bool) -> dict:
         sim.initialise()
         return scene, sim
 
-    _, tiny = simulation(scene_spec(300, fluid))  # load every compiled kernel first
+    _, tiny = simulation(scene_spec(300, scene))  # load every compiled kernel first
     tiny.step()
     del tiny
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    spec = scene_spec(n, fluid)
-    scene, sim = simulation(spec)
-    results = ResultFile.create(Path(tempfile.mkdtemp()) / "bench.nc", spec, scene)
-    recorders = Recorders(spec, scene, results)  # its "output" phase includes the file writes
+    spec = scene_spec(n, scene)
+    built, sim = simulation(spec)
+    results = ResultFile.create(Path(tempfile.mkdtemp()) / "bench.nc", spec, built)
+    recorders = Recorders(spec, built, results)  # its "output" phase includes the file writes
     sim.step()  # the first step outside the clock
     runs = []
     for _ in range(repeats):
@@ -118,7 +126,7 @@ def worker(n: int, threads: int, steps: int, repeats: int, fluid: bool) -> dict:
     npart = len(sim.state.m)
     med = lambda f: float(np.median([f(r) for r in runs]))  # noqa: E731
     return {
-        "n": npart, "threads": threads, "fluid": fluid, "steps": steps, "repeats": repeats,
+        "n": npart, "threads": threads, "scene": scene, "steps": steps, "repeats": repeats,
         "particle_steps_per_s": med(lambda r: npart * steps / r["wall"]),
         "pairs_per_s": med(lambda r: r["pairs"] / r["wall"]),
         "mean_neighbours": med(lambda r: r["pairs"] / (npart * steps)),
@@ -129,9 +137,9 @@ def worker(n: int, threads: int, steps: int, repeats: int, fluid: bool) -> dict:
     }
 
 
-def _run_worker(n, threads, steps, repeats, fluid, env=None) -> dict:
+def _run_worker(n, threads, steps, repeats, scene, env=None) -> dict:
     cmd = [sys.executable, __file__, "--worker", str(n), str(threads), str(steps),
-           str(repeats), str(int(fluid))]
+           str(repeats), scene]
     done = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, check=True)
     return json.loads(done.stdout.splitlines()[-1])
 
@@ -164,19 +172,19 @@ def _median_run(runs: list[dict]) -> dict:
 
 def _print_ratios(results: list[dict], args) -> None:
     """The ratios the performance targets are stated in, from the table's rows."""
-    def row(n, threads, fluid):
+    def row(n, threads, scene="solid"):
         return next((r for r in results if r["n"] == n and r["threads"] == threads
-                     and r["fluid"] == fluid), None)
+                     and r["scene"] == scene), None)
     ns = sorted({r["n"] for r in results})
     for a, b in itertools.pairwise(ns):
         for threads in args.threads:
-            ra, rb = row(a, threads, False), row(b, threads, False)
+            ra, rb = row(a, threads), row(b, threads)
             print(f"cost per particle-step at {b} / at {a}, {threads} thread(s), solid: "
                   f"{ra['particle_steps_per_s'] / rb['particle_steps_per_s']:.2f}")
     if 1 in args.threads and 2 in args.threads:
         for n in ns:
             print(f"2 threads / 1 thread at {n}, solid: "
-                  f"{row(n, 2, False)['particle_steps_per_s'] / row(n, 1, False)['particle_steps_per_s']:.2f}")
+                  f"{row(n, 2)['particle_steps_per_s'] / row(n, 1)['particle_steps_per_s']:.2f}")
 
 
 def steps_for(n: int) -> int:
@@ -189,11 +197,11 @@ def main() -> None:
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--json", type=Path, default=None, help="Also write the figures here.")
-    parser.add_argument("--worker", nargs=5, type=int, help=argparse.SUPPRESS)
+    parser.add_argument("--worker", nargs=5, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
-        n, threads, steps, repeats, fluid = args.worker
-        print(json.dumps(worker(n, threads, steps, repeats, bool(fluid))))
+        n, threads, steps, repeats, scene = args.worker
+        print(json.dumps(worker(int(n), int(threads), int(steps), int(repeats), scene)))
         return
     print(machine())
     with tempfile.TemporaryDirectory() as cache:
@@ -208,24 +216,25 @@ def main() -> None:
     print(header)
     for n in args.sizes:
         for threads in args.threads:
-            # the two scenes alternate, a fresh process each time, so that a slow spell of
-            # a shared machine falls on both; the figures are medians over the processes
-            runs = {False: [], True: []}
+            # the scenes alternate, a fresh process each time, so that a slow spell of a
+            # shared machine falls on all; the figures are medians over the processes
+            runs = {scene: [] for scene in SCENES}
             for _ in range(args.repeats):
-                for fluid in (False, True):
-                    runs[fluid].append(_run_worker(n, threads, steps_for(n), 1, fluid))
-            for fluid in (False, True):
-                r = _median_run(runs[fluid])
+                for scene in SCENES:
+                    runs[scene].append(_run_worker(n, threads, steps_for(n), 1, scene))
+            row = {}
+            for scene in SCENES:
+                r = row[scene] = _median_run(runs[scene])
                 results.append(r)
                 phases = " ".join(f"{r['phases_s_per_step'][p]:10.2e}" for p in PHASES)
-                scene = "fluid, no grp" if fluid else "solid+disconn"
-                print(f"{r['n']:9d} {threads:3d} {scene:>14} {r['particle_steps_per_s']:10.3g} "
-                      f"{r['pairs_per_s']:9.3g} {r['mean_neighbours']:5.1f} "
-                      f"{r['s_per_step']:8.2e} {phases} {r['bytes_per_particle']:10.0f}",
-                      flush=True)
-            solid, fluid = results[-2], results[-1]
-            print(f"{'':9} {threads:3d} fluid per particle-step {fluid['s_per_step'] / solid['s_per_step']:.3f} "
-                  f"of solid (processes alternating, medians of {args.repeats})", flush=True)
+                print(f"{r['n']:9d} {threads:3d} {LABELS[scene]:>14} "
+                      f"{r['particle_steps_per_s']:10.3g} {r['pairs_per_s']:9.3g} "
+                      f"{r['mean_neighbours']:5.1f} {r['s_per_step']:8.2e} {phases} "
+                      f"{r['bytes_per_particle']:10.0f}", flush=True)
+            for scene in ("corrected", "fluid"):
+                print(f"{'':9} {threads:3d} {scene} per particle-step "
+                      f"{row[scene]['s_per_step'] / row['solid']['s_per_step']:.3f} of solid "
+                      f"(processes alternating, medians of {args.repeats})", flush=True)
     _print_ratios(results, args)
     if args.json:
         args.json.write_text(json.dumps({"machine": machine(), "startup_cold_s": cold,

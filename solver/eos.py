@@ -18,7 +18,7 @@ CSQ_FLOOR = 1.0e-6
 def linear_us_up(rho, e, row):
     """Return (P, c^2, limited) for one particle.
 
-    ``P = P_H + Gamma rho (e - e_H)`` with ``P_H = rho0 c0^2 eta / (1 - s eta)^2`` in
+    ``P = P_H + rho0 Gamma(eta) (e - e_H)`` with ``P_H = rho0 c0^2 eta / (1 - s eta)^2`` in
     compression and ``rho0 c0^2 eta`` in expansion, clipped below at ``pmin``.
     ``c^2 = dP/drho|_e + (P / rho^2) dP/de|_rho`` is taken from the unclipped pressure
     and floored at ``CSQ_FLOOR c0^2``. ``limited`` is True when eta was held below the
@@ -44,11 +44,12 @@ def linear_us_up(rho, e, row):
         dph = k
         eh = 0.0
         deh = 0.0
-    gam = row[GAMMA0] + row[GAMMA1] * eta
-    p = ph + gam * rho * (e - eh)
-    deta = rho0 / (rho * rho)
-    dp_drho = (dph - gam * rho * deh) * deta + row[GAMMA1] * deta * rho * (e - eh) + gam * (e - eh)
-    csq = dp_drho + p * gam / rho
+    # the usual Mie-Grueneisen form: dP/de|_rho = rho0 Gamma(eta), which is constant when
+    # gamma1 = 0 (docs/model.md section 3)
+    dp_de = rho0 * (row[GAMMA0] + row[GAMMA1] * eta)
+    p = ph + dp_de * (e - eh)
+    dp_deta = dph - dp_de * deh + rho0 * row[GAMMA1] * (e - eh)
+    csq = dp_deta * rho0 / (rho * rho) + p * dp_de / (rho * rho)
     floor = CSQ_FLOOR * c0 * c0
     if not csq > floor:  # also catches NaN so that the health check sees P, not c
         csq = floor

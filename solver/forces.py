@@ -24,7 +24,7 @@ from .neighbours import col_span, row_span, search_radius
 
 
 @njit(cache=True, parallel=True)
-def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
+def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kernel,
                alpha, beta, eps, lo, size, ncx, ncy, start, order, hnear, coupling, astress,
                dv, drho, de, grad, nn, mumax, stats):
     """Fill the rates of all particles. The inputs are in cell order (particles
@@ -39,7 +39,8 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
     only with ``group``) counts i's neighbours in group b: all, in tension, cut (w = 0),
     partial (w != 0, 1). ``R`` is the artificial stress of ``artificial_stress.py`` and
     ``astress = (n, 1 / w_dp)`` its exponent and the inverse of ``W(1/h_inp, 1)``,
-    the kernel at one spacing for unit h.
+    the kernel at one spacing for unit h. ``L`` (cell order, or ``None``) is the gradient
+    correction of ``correction.py``: every pair term then uses ``(L_i + L_j)/2 grad W_ij``.
     """
     n, dim = x.shape
     two_d = dim > 1
@@ -72,6 +73,10 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
             rxxi = R[i, 0, 0]
             rxyi = R[i, 0, 1] if two_d else 0.0
             ryyi = R[i, 1, 1] if two_d else 0.0
+        if L is not None:
+            lxxi = L[i, 0, 0]
+            lxyi = L[i, 0, 1] if two_d else 0.0
+            lyyi = L[i, 1, 1] if two_d else 0.0
         ax = 0.0
         ay = 0.0
         txx = 0.0
@@ -111,6 +116,14 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, group, damage, continuity, kernel,
                 fac = kernel_dwq(kernel, q, ih, dim) / r
                 gx = fac * dx
                 gy = fac * dy
+                if L is not None:  # symmetric in i and j: G_ij stays antisymmetric
+                    lxx = 0.5 * (lxxi + L[j, 0, 0])
+                    if two_d:
+                        lxy = 0.5 * (lxyi + L[j, 0, 1])
+                        lyy = 0.5 * (lyyi + L[j, 1, 1])
+                        gx, gy = lxx * gx + lxy * gy, lxy * gx + lyy * gy
+                    else:
+                        gx *= lxx
                 dvx = vxi - v[j, 0]
                 dvy = vyi - v[j, 1] if two_d else 0.0
                 vdotx = dvx * dx + dvy * dy

@@ -13,7 +13,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numba import njit, prange
 
-from . import diagnostics, eos, forces, neighbours, ordering, strength
+from . import correction, diagnostics, eos, forces, neighbours, ordering, strength
 from .artificial_stress import artificial_stress
 from .coupling import NO_COUPLING, NSTATS
 from .kernels import CUBIC_SPLINE, kernel_w
@@ -41,6 +41,7 @@ class Numerics:
     min_dt: float = 0.0
     stress_epsilon: float = 0.0  # artificial stress coefficient; 0 is off
     stress_n: float = 4.0  # artificial stress exponent
+    gradient_correction: bool = False  # (L_i + L_j)/2 grad W_ij of correction.py
 
 
 @dataclass
@@ -226,6 +227,7 @@ class Simulation:
         n, dim = state.x.shape
         num = self.num
         self._R = np.zeros((n if num.stress_epsilon > 0.0 else 0, dim, dim))
+        self._L = np.zeros((n if num.gradient_correction else 0, dim, dim))  # in cell order
         w_dp = kernel_w(num.kernel, 1.0 / num.h_inp, 1.0, dim)  # W at one spacing, unit h
         self.astress = (float(num.stress_n), 1.0 / w_dp)
         self._sorted = {}  # cell-ordered copies of the pair loop's inputs, by name
@@ -254,8 +256,13 @@ class Simulation:
             view[name] = self._sorted[name]
             ordering.gather(a.reshape(n, -1), order, view[name].reshape(n, -1))
         s, num = self.state, self.num
+        L = None
+        if self._L.shape[0]:
+            L = self._L
+            correction.correction_matrices(view["x"], view["m"], view["rho"], view["h"],
+                                           num.kernel, *cells, L)
         forces.pair_rates(view["x"], view["v"], view["m"], view["rho"], view["h"], view["p"],
-                          view["c"], view["sig"], view["R"], view["group"], view["damage"],
+                          view["c"], view["sig"], view["R"], L, view["group"], view["damage"],
                           not num.sum_density, num.kernel, num.alpha, num.beta, num.eps,
                           *cells, self.coupling, self.astress, s.dv, s.drho, s.de,
                           self._array("grad"), s.nn, s.mumax, s.stats)

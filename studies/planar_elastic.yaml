@@ -2,7 +2,7 @@
 # 1D planar impact below yield: strength without plasticity. A linear-elastic Al-like
 # solid (s = 0, Grueneisen 0, G of Al 6061-T6, never yields) struck at 20 m/s by a flyer
 # of the same material: one elastic wave at c_L = sqrt((K + 4G/3)/rho0) carrying u = V/2.
-# Exact reference: the jump conditions (sphstudy.exact.symmetric_impact).
+# Exact reference: the jump conditions (sphstudy.verify.exact.planar_impact).
 title: planar impact, linear elastic solid, 20 m/s
 units: cgs
 dimension: 1

@@ -116,8 +116,8 @@ def _seed(name, **update):
     return spec.model_copy(update={"output": out, **update})
 
 
-def _with(spec, control=None, coupling=None):
-    update = {}
+def _with(spec, control=None, coupling=None, gradient_correction=False):
+    update = {"gradient_correction": gradient_correction}
     if control:
         update["control"] = spec.control.model_copy(update=control)
     if coupling is not None:
@@ -145,10 +145,12 @@ def test_factor_zero_is_bit_identical_to_welded_on_the_seed_scene():
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
 
 
+@pytest.mark.parametrize("correction", [False, True])
 @pytest.mark.parametrize("f", [*(pytest.param(f, marks=pytest.mark.slow) for f in (-1.0, 0.0, 1.0, 2.0, 5.0)), 0.5])
-def test_seed_scene_conserves_for_every_factor(f):
+def test_seed_scene_conserves_for_every_factor(f, correction):
+    """With and without the gradient correction: its pair gradient is antisymmetric."""
     spec = _with(_seed("seed_partial.yaml"), control={"max_time": 2.0e-5},
-                 coupling={"mode": "partial", "factor": f})
+                 coupling={"mode": "partial", "factor": f}, gradient_correction=correction)
     tree = sphstudy.run(spec)
     h = tree["history"].ds
     p = h.total_momentum.values
@@ -201,14 +203,16 @@ def test_damage_disconnects_cut_tension_pairs_with_a_failed_particle():
 
 
 @pytest.mark.slow
-def test_seed_three_calculations_to_200_us():
+@pytest.mark.parametrize("correction", [False, True])
+def test_seed_three_calculations_to_200_us(correction):
     """The report's three runs to its 200 us, at 800 particles to keep the suite short (the
     deck's 3000-particle figures are in the README): welded holds, disconnected lifts off,
-    0.5 lies in between."""
+    0.5 lies in between; with and without the gradient correction."""
     result = {}
     for name in ("seed_scene.yaml", "seed_partial.yaml", "seed_disconnected.yaml"):
         data = _seed(name).model_dump(by_alias=True)
         data["particles"] = {"nparticles": 800}
+        data["gradient_correction"] = correction
         data["output"] = {"history": {"interval": 1.0e-6}}
         tree = sphstudy.run(sphstudy.parse_spec(data))
         assert tree.attrs["status"] == "completed" and tree.attrs["end_time"] == 2.0e-4

@@ -2,7 +2,7 @@
 
 Every expected value is computed here from the formulas of the model, never taken from
 the solver: P_H = rho0 c0^2 eta / (1 - s eta)^2, e_H = P_H eta / (2 rho0) in compression,
-P = P_H + Gamma rho (e - e_H), Gamma = gamma0 + gamma1 eta, clipped at pmin, and
+P = P_H + rho0 Gamma (e - e_H), Gamma = gamma0 + gamma1 eta, clipped at pmin, and
 c^2 = dP/drho|_e + (P/rho^2) dP/de|_rho, the slope of P along an isentrope.
 """
 
@@ -70,7 +70,7 @@ def test_off_the_hugoniot_thermal_term(name, gamma1):
         rho = rho0 / (1.0 - eta)
         ph, eh = hugoniot(name, rho)
         e = eh + de
-        expected = ph + (g0 + gamma1 * eta) * rho * (e - eh)
+        expected = ph + rho0 * (g0 + gamma1 * eta) * (e - eh)
         p, _, _ = linear_us_up(rho, e, row)
         # cancellation between P_H and the thermal term costs digits near P = 0
         assert p == pytest.approx(expected, rel=1e-12, abs=1e-13 * abs(ph))
@@ -122,7 +122,7 @@ def test_pmin_clipping():
         for ratio in (0.9, 0.5, 0.1):
             rho = ratio * rho0
             eta = 1.0 - rho0 / rho
-            unclipped = rho0 * c0 * c0 * eta + (g0 + 0.3 * eta) * rho * 1e9
+            unclipped = rho0 * c0 * c0 * eta + rho0 * (g0 + 0.3 * eta) * 1e9
             assert unclipped < pmin  # the state really is in strong tension
             p, csq, limited = linear_us_up(rho, 1e9, row)
             assert p == pmin
@@ -188,22 +188,13 @@ def _isentrope(name, row, rho_end, n):
     return rhos, np.array(ps)
 
 
-def test_iron_isentrope_monotone_up_to_guard():
-    """For iron (1 + 2/gamma0 = 2.11 > rho_guard/rho0 = 2.06) P rises along the isentrope."""
-    row = row_of("fe")
-    rhos, ps = _isentrope("fe", row, guard_density("fe") * (1 - 1e-12), 1500)
-    assert np.all(np.diff(ps) > 0.0)
-
-
-@pytest.mark.xfail(strict=True, reason=(
-    "the solver still multiplies the thermal term by Gamma*rho with constant Gamma (the form "
-    "before docs/model.md section 3 was corrected; issue 15 changes the code): on the "
-    "cold isentrope P ~ P_H (1 - Gamma (rho/rho0 - 1)/2), which for Al turns over at "
-    "1.87 rho0 (118 GPa) and is negative beyond 2.19 rho0, well below the s*eta guard at "
-    "3.41 rho0. The usual form Gamma*rho = gamma0*rho0 would not."))
-def test_aluminium_isentrope_monotone_up_to_guard():
-    row = row_of("al")
-    rhos, ps = _isentrope("al", row, guard_density("al") * (1 - 1e-12), 1500)
+@pytest.mark.parametrize("name,gamma1", CASES)
+def test_isentrope_monotone_up_to_guard(name, gamma1):
+    """With the usual thermal term rho0 Gamma (e - e_H) P rises along the isentrope up to
+    the guard (3.41 rho0 for Al). Under the earlier Gamma rho (e - e_H) aluminium's
+    isentrope turned over at 1.87 rho0 and went negative beyond 2.19 rho0."""
+    row = row_of(name, gamma1)
+    rhos, ps = _isentrope(name, row, guard_density(name) * (1 - 1e-12), 1500)
     assert np.all(np.diff(ps) > 0.0)
 
 

@@ -216,9 +216,9 @@ def _sph_gradient(x, v, m, rho, h, grad, work):
     cells = neighbours.build_cells(x, h)
     order = cells[5]
     stats = np.zeros((0, 1, 4), dtype=np.int32)
-    # no artificial stress, groups or damage: those arguments are None
+    # no artificial stress, correction, groups or damage: those arguments are None
     forces.pair_rates(x[order], v[order], m[order], rho[order], h[order], p[order],
-                      np.sqrt(csq[order]), sig[order], None, None, None, True, CUBIC_SPLINE,
+                      np.sqrt(csq[order]), sig[order], None, None, None, None, True, CUBIC_SPLINE,
                       1.0, 2.0, 0.01, *cells, NO_COUPLING, (4.0, 1.0), dv,
                       drho, de, grad, nn, mumax, stats)
 

@@ -231,5 +231,6 @@ def build_scene(spec: RunSpec) -> Scene:
         max_velocity=ctl.max_velocity if ctl.max_velocity is not None else vmax,
         min_dt=ctl.min_dt if ctl.min_dt is not None else 0.0,
         stress_epsilon=spec.artificial_stress.epsilon if spec.artificial_stress else 0.0,
-        stress_n=spec.artificial_stress.n if spec.artificial_stress else 4.0)
+        stress_n=spec.artificial_stress.n if spec.artificial_stress else 4.0,
+        gradient_correction=spec.gradient_correction)
     return Scene(state, table, numerics, names, group_names, group, spacing, pair_coupling)

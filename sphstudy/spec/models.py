@@ -387,8 +387,8 @@ class Verification(SpecModel):
 
     reference: Literal["planar_impact"] = Field(
         description="`planar_impact`: a flyer box moving along +x onto a target box at rest "
-        "that it touches; hydrodynamic (impedance match) or, with strength, a flyer and "
-        "target of the same material (elastic precursor and plastic shock)."
+        "that it touches, of any materials with or without strength (exact jump conditions: "
+        "elastic precursor and plastic shock, or one shock, on each side)."
     )
     flyer: str = Field(default="flyer", description="Name of the flyer region.")
     target: str = Field(default="target", description="Name of the target region.")
@@ -544,6 +544,12 @@ class RunSpec(SpecModel):
         default="cubic_spline",
         description="SPH kernel, support 2h: cubic B-spline, or a Wendland C2 or C4 function "
         "(no pairing instability at large neighbour counts).",
+    )
+    gradient_correction: bool = Field(
+        default=False,
+        description="Correct the kernel gradient so that it is exact for linear fields, in "
+        "the symmetrised pair form (L_i + L_j)/2 grad W_ij that keeps momentum and energy "
+        "conserved (Randles & Libersky 1996; Bonet & Lok 1999).",
     )
     density_method: Literal["continuity", "sum_mW"] = Field(
         default="continuity",
@@ -804,11 +810,6 @@ def _check_verification(spec: RunSpec) -> Iterator[Problem]:
         if region.density != spec.materials.eos[region.eos].solid_density:
             yield (*at, role), (f"region {getattr(ver, role)!r} must start at its eos's solid "
                                 "density (the exact reference starts from rest at rho0)")
-    if (flyer.strength or target.strength) and (
-            flyer.strength != target.strength or flyer.eos != target.eos
-            or flyer.density != target.density):
-        yield (*at,), ("with strength, the exact reference is the symmetric impact: the "
-                       "flyer and target need the same eos, strength and density")
 
 
 #: Checks that look up no name they have not checked themselves, run after

@@ -15,7 +15,7 @@ Nothing is recomputed: the dataset alone is enough.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -24,7 +24,8 @@ from rich.table import Table
 
 from ..variables import VERIFICATION as MEASURES
 
-__all__ = ["RESOLUTION", "Line", "convergence_lines", "convergence_table", "fit_power"]
+__all__ = ["RESOLUTION", "Line", "convergence_lines", "convergence_table", "dim_parts",
+           "fit_power", "value_text"]
 
 #: The study dimension that holds the resolution.
 RESOLUTION = "spacing"
@@ -41,6 +42,8 @@ class Line:
     order: dict[str, float]  # p of error ~ spacing^p
     cost: dict[str, float]  # q of error ~ wall_time^-q
     at_one_second: dict[str, float]  # fitted error at 1 s of wall time
+    #: The line's position along each other study dimension (dimension -> index).
+    at: dict[str, int] = field(default_factory=dict)
 
 
 def fit_power(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
@@ -61,12 +64,12 @@ def convergence_lines(ds: xr.Dataset) -> list[Line]:
         return []
     others = [d for d in ds["status"].dims if d != RESOLUTION]
     cases = ds[["wall_time", *measures]]
-    stacked = cases.stack(line=others) if others else cases.expand_dims(line=[0])
     spacing = np.asarray(ds[RESOLUTION].values, float)
     lines = []
-    for k in range(stacked.sizes["line"]):
-        one = stacked.isel(line=k).transpose(RESOLUTION)
-        label = ", ".join(f"{d}={one[d].values.item()}" for d in others) or "all"
+    for index in np.ndindex(*(ds.sizes[d] for d in others)):
+        at = dict(zip(others, (int(i) for i in index)))
+        one = cases.isel(at).transpose(RESOLUTION, ...)
+        label = ", ".join(f"{d}={_value(ds, d, i)}" for d, i in at.items()) or "all"
         wall = np.asarray(one["wall_time"].values, float)
         errors = {m: np.asarray(one[m].values, float) for m in measures}
         order, cost, one_s = {}, {}, {}
@@ -75,8 +78,32 @@ def convergence_lines(ds: xr.Dataset) -> list[Line]:
             slope, intercept = fit_power(wall, e)
             cost[m] = -slope
             one_s[m] = float(np.exp(intercept)) if np.isfinite(intercept) else np.nan
-        lines.append(Line(label, spacing, wall, errors, order, cost, one_s))
+        lines.append(Line(label, spacing, wall, errors, order, cost, one_s, at))
     return lines
+
+
+def _value(ds: xr.Dataset, dim: str, i: int) -> Any:
+    """The value of `dim`'s own coordinate at `i` (the index where it has none)."""
+    return ds[dim].values[i].item() if dim in ds.coords else i
+
+
+def value_text(value: Any) -> str:
+    """A coordinate value as text: booleans (an option such as ``gradient_correction``)
+    as on/off, floats in the shortest form."""
+    if isinstance(value, (bool, np.bool_)):
+        return "on" if value else "off"
+    if isinstance(value, (float, np.floating)):
+        return f"{float(value):g}"
+    if isinstance(value, np.generic):
+        return str(value.item())
+    return str(value)
+
+
+def dim_parts(ds: xr.Dataset, dim: str, i: int) -> list[tuple[str, str]]:
+    """(coordinate name, value text) of each coordinate along `dim` at position `i`: the
+    dimension's own, or the fields of a zip group; (dim, i) where it has none."""
+    names = [c for c in ds.coords if ds[c].dims == (dim,)]
+    return [(c, value_text(ds[c].values[i])) for c in names] or [(dim, str(i))]
 
 
 def _fmt(value: Any, spec: str = ".3g") -> str:
@@ -85,19 +112,26 @@ def _fmt(value: Any, spec: str = ".3g") -> str:
 
 def convergence_table(ds: xr.Dataset) -> Table | None:
     """Per line and measure: order p, cost exponent q, error at 1 s, finest error and its
-    wall time. None when the dataset is not a verification study."""
+    wall time. The line is given by one column per other study dimension (case, kernel,
+    h, gradient correction on/off, ...), so that each method's rows, with and without
+    the correction, read side by side. None when the dataset is not a verification study."""
     lines = convergence_lines(ds)
     if not lines:
         return None
     table = Table(title=f"{ds.attrs.get('title', 'study')}: error against resolution and run time")
-    for name in ("line", "measure", "order p", "cost q", "error at 1 s", "finest error",
-                 "finest wall (s)", "coarsest error"):
-        table.add_column(name, justify="left" if name in ("line", "measure") else "right")
+    dims = list(lines[0].at)
+    heads = [" / ".join(name for name, _ in dim_parts(ds, d, 0)) for d in dims] or ["line"]
+    for name in (*heads, "measure"):
+        table.add_column(name, justify="left")
+    for name in ("order p", "cost q", "error at 1 s", "finest error", "finest wall (s)",
+                 "coarsest error"):
+        table.add_column(name, justify="right")
     for line in lines:
         finest = int(np.argmin(line.spacing))
         coarsest = int(np.argmax(line.spacing))
+        where = [" / ".join(text for _, text in dim_parts(ds, d, i)) for d, i in line.at.items()]
         for m, e in line.errors.items():
-            table.add_row(line.label, m, _fmt(line.order[m], ".2f"), _fmt(line.cost[m], ".2f"),
-                          _fmt(line.at_one_second[m]), _fmt(e[finest]),
-                          _fmt(line.wall_time[finest]), _fmt(e[coarsest]))
+            table.add_row(*(where or [line.label]), m, _fmt(line.order[m], ".2f"),
+                          _fmt(line.cost[m], ".2f"), _fmt(line.at_one_second[m]),
+                          _fmt(e[finest]), _fmt(line.wall_time[finest]), _fmt(e[coarsest]))
     return table

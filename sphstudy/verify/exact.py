@@ -2,16 +2,18 @@
 
 Planar impact of two linear Us-Up Hugoniots (the impedance match), the elastic
 precursor of an elastic-perfectly-plastic solid in uniaxial strain, and the full wave
-structure (elastic precursor, plastic shock; or one elastic shock) of a symmetric impact
-from the exact jump conditions, with the exact profiles these give at any time.
+structure of a planar impact of any two materials, with or without strength, from the
+exact jump conditions (each side: elastic precursor and plastic shock, one elastic shock
+below yield, or one overdriven shock), with the exact profiles these give at any time.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import brentq
 
 from solver import ETA_LIMIT, linear_us_up
-from solver.materials import C0, RHO0, S, SHEAR, YIELD
+from solver.materials import RHO0, S, SHEAR, YIELD
 
 
 @dataclass(frozen=True)
@@ -114,52 +116,50 @@ def _jump(row, ahead, rho):
 
 
 def _to_velocity(row, ahead, u, hi):
-    """The jump from ``ahead`` whose particle velocity is ``u``: bracketed on a geometric
-    grid of densities up to ``hi``, then bisected."""
-    grid = ahead.rho * (hi / ahead.rho) ** np.linspace(0.0, 1.0, 2001)[1:]
-    lo = ahead.rho
-    for rho in grid:
+    """The jump from ``ahead`` whose particle velocity is ``u`` (``ahead`` itself when
+    ``u <= ahead.u``: no jump): bracketed on a coarse geometric grid of densities up to
+    ``hi``, then found by brentq to rounding."""
+    if u <= ahead.u:
+        return ahead
+
+    def jump(rho):
         w = _jump(row, ahead, rho)
         if w is None:
-            break
-        if w.u >= u:
-            hi = rho
-            break
+            raise ValueError(f"particle velocity {u:g} is beyond the jump's compression limit")
+        return w
+
+    def gap(rho):
+        return jump(rho).u - u if rho > ahead.rho else ahead.u - u
+
+    lo = ahead.rho
+    for rho in ahead.rho * (hi / ahead.rho) ** np.linspace(0.0, 1.0, 65)[1:]:
+        if gap(rho) >= 0.0:
+            return jump(brentq(gap, lo, rho, xtol=1e-15 * lo, rtol=4.0 * np.finfo(float).eps))
         lo = rho
-    else:
-        raise ValueError(f"no jump reaches particle velocity {u:g} below density {hi:g}")
-    if w is None:
-        raise ValueError(f"particle velocity {u:g} is beyond the jump's compression limit")
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if _jump(row, ahead, mid).u < u:
-            lo = mid
-        else:
-            hi = mid
-    return _jump(row, ahead, 0.5 * (lo + hi))
+    raise ValueError(f"no jump reaches particle velocity {u:g} below density {hi:g}")
 
 
-def symmetric_impact(row, velocity):
-    """Waves into the target when a flyer of the same material hits it at ``velocity``.
+def _driven(row, u):
+    """The waves, fastest first, that take a body of material ``row`` at rest to particle
+    velocity ``u`` (in the frame of the body, moving into it).
 
-    By symmetry the interface moves at ``V/2``. With strength, an elastic precursor takes
-    the target to yield (density ``rho0 exp(Y / 2G)``) and a plastic shock brings it to
-    ``V/2``, unless ``V/2`` is reached elastically (one elastic shock). Returns the waves,
-    fastest first. The linear ``sigma_HEL = (K + 4G/3) Y / (2G)`` of docs/model.md section 10
-    is this precursor's stress to first order in ``Y / 2G``.
+    With strength (shear modulus G > 0 and a finite yield Y > 0) an elastic precursor takes
+    it to yield (density ``rho0 exp(Y / 2G)``) and a plastic shock from there to ``u``;
+    when ``u`` is reached elastically, one elastic shock; when the plastic shock would run
+    as fast as the precursor or faster (overdriven), one shock from rest. Without strength,
+    one shock. The linear ``sigma_HEL = (K + 4G/3) Y / (2G)`` of docs/model.md section 10 is
+    the precursor's stress to first order in ``Y / 2G``.
     """
     rest = Wave(0.0, 0.0, 0.0, row[RHO0], 0.0)
-    target = 0.5 * velocity
-    hi = row[RHO0] / (1.0 - ETA_LIMIT / row[S]) if row[S] > 0.0 else 10.0 * row[RHO0]
-    waves = []
-    ahead = rest
-    if row[SHEAR] > 0.0 and np.isfinite(row[YIELD]):
-        yielded = _jump(row, rest, row[RHO0] * np.exp(row[YIELD] / (2.0 * row[SHEAR])))
-        if yielded.u < target:
-            waves.append(yielded)
-            ahead = yielded
-    waves.append(_to_velocity(row, ahead, target, hi))
-    return waves
+    # the solver's compression guard s eta <= ETA_LIMIT, or eta <= 0.9 (10 rho0) without one
+    hi = row[RHO0] / (1.0 - ETA_LIMIT / max(row[S], ETA_LIMIT / 0.9))
+    if row[SHEAR] > 0.0 and 0.0 < row[YIELD] < np.inf:
+        precursor = _jump(row, rest, row[RHO0] * np.exp(row[YIELD] / (2.0 * row[SHEAR])))
+        if precursor.u < u:
+            plastic = _to_velocity(row, precursor, u, hi)
+            if plastic.speed < precursor.speed:
+                return [precursor, plastic]
+    return [_to_velocity(row, rest, u, hi)]
 
 
 def mirror(waves, velocity):
@@ -167,20 +167,20 @@ def mirror(waves, velocity):
     return [Wave(velocity - w.speed, velocity - w.u, w.stress, w.rho, w.e) for w in waves]
 
 
-def hydro_impact(flyer_row, target_row, velocity):
-    """(target waves, flyer waves) of a hydrodynamic planar impact: one shock each."""
-    hf = Hugoniot(flyer_row[RHO0], flyer_row[C0], flyer_row[S])
-    ht = Hugoniot(target_row[RHO0], target_row[C0], target_row[S])
-    st = impedance_match(hf, ht, velocity)
-    eta_t = st.u / st.shock_speed_target
-    eta_f = (velocity - st.u) / st.shock_speed_flyer
-    rho_t = target_row[RHO0] / (1.0 - eta_t)
-    rho_f = flyer_row[RHO0] / (1.0 - eta_f)
-    target = Wave(st.shock_speed_target, st.u, st.pressure, rho_t,
-                  st.pressure * eta_t / (2.0 * target_row[RHO0]))
-    flyer = Wave(velocity - st.shock_speed_flyer, st.u, st.pressure, rho_f,
-                 st.pressure * eta_f / (2.0 * flyer_row[RHO0]))
-    return [target], [flyer]
+def planar_impact(flyer_row, target_row, velocity):
+    """(target waves, flyer waves), fastest first, of a flyer of material ``flyer_row``
+    striking a target of ``target_row`` at rest at ``velocity``.
+
+    Each side is :func:`_driven` from rest: the target to the interface velocity ``u``, the
+    flyer in its own frame to ``velocity - u`` (then mirrored to the lab frame). ``u`` in
+    (0, V) is where ``-sigma_xx`` behind the last wave is the same on both sides (brentq).
+    Without strength this is the impedance match; for one material on itself ``u = V/2``.
+    """
+    def mismatch(u):
+        return _driven(target_row, u)[-1].stress - _driven(flyer_row, velocity - u)[-1].stress
+
+    u = brentq(mismatch, 0.0, velocity, xtol=1e-15 * velocity, rtol=4.0 * np.finfo(float).eps)
+    return _driven(target_row, u), mirror(_driven(flyer_row, velocity - u), velocity)
 
 
 def planar_fields(x, t, velocity, target_waves, flyer_waves):

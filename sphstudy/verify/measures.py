@@ -1,9 +1,10 @@
 """Error of a run against its exact reference (the run spec's ``verification``).
 
-``planar_impact``: the exact profile at the run's end time (``exact.planar_fields``; a
-symmetric impact with strength, ``exact.hydro_impact`` without) is compared with the
-particles of the flyer and target (in 2D, the two lattice rows next to the strip's centre
-line, where the state is uniaxial strain until lateral release arrives). Measures:
+``planar_impact``: the exact profile at the run's end time (``exact.planar_fields`` of
+``exact.planar_impact``, for any flyer and target, with or without strength) is compared
+with the particles of the flyer and target (in 2D, the two lattice rows next to the
+strip's centre line, where the state is uniaxial strain until lateral release arrives).
+Measures:
 
 * ``error_l1`` -- ``sum_i V_i |u_i - u_exact(x_i)| / (V sum_i V_i)`` over those particles
   (V_i = m_i / rho_i): the L1 error of the particle-velocity profile relative to the
@@ -26,12 +27,8 @@ RESOLVED = 4.0
 
 def _waves(spec, scene, velocity):
     ver = spec.verification
-    flyer, target = spec.regions[ver.flyer], spec.regions[ver.target]
     frow, trow = (scene.table[scene.region_names.index(n)] for n in (ver.flyer, ver.target))
-    if flyer.strength is None and target.strength is None:
-        return exact.hydro_impact(frow, trow, velocity)
-    waves = exact.symmetric_impact(trow, velocity)
-    return waves, exact.mirror(waves, velocity)
+    return exact.planar_impact(frow, trow, velocity)
 
 
 def errors(spec, scene, state):

@@ -12,6 +12,9 @@
 #   copper_*       copper blocks colliding under a copper cone of another group at factors
 #                  above 1: stress_only weighting (the default), every_term, the separation
 #                  criterion and summation density (docs/choices.md, "Weights outside [0, 1]")
+# Every case runs without and with the gradient correction (docs/choices.md, "Gradient
+# correction"): does it cure or cause clumping, the tensile instability or free-surface
+# trouble?
 title: stability of SPH with strength on stiff and extreme cases
 cases:
   - {name: seed_f-1, base: ../seed_scene.yaml, set: {coupling.mode: partial, coupling.factor: -1.0}}
@@ -37,3 +40,6 @@ cases:
   - {name: copper_f5_separation, base: copper_blocks.yaml, set: {coupling.factor: 5.0, coupling.tension: separation}}
   - {name: copper_f2_sum_mW, base: copper_blocks.yaml, set: {coupling.factor: 2.0, density_method: sum_mW}}
   - {name: copper_f2_sum_mW_every_term, base: copper_blocks.yaml, set: {coupling.factor: 2.0, density_method: sum_mW, coupling.weighting: every_term}}
+axes:
+  - field: gradient_correction
+    values: [false, true]
