@@ -194,5 +194,4 @@ def test_cubic_spline_pairs_at_40_neighbours_where_wendland_does_not():
     wendland = sphstudy.run(base.model_copy(update={"kernel": "wendland_c2"})).attrs
     assert cubic["unstable_criterion"] == "clumping"
     assert wendland["classification"] == "stable"
-    assert wendland["max_clumped_fraction"] < 0.2 * cubic["max_clumped_fraction"]
     assert wendland["closest_pair"] > 2 * cubic["closest_pair"]

@@ -1,10 +1,13 @@
 # yaml-language-server: $schema=../../schemas/run_spec.schema.json
 # Compression driven toward the Hugoniot singularity s eta = 1 (docs/model.md section 3): an Al
-# slab struck from both sides at 12 km/s. Each shock alone compresses to eta = u/Us = 0.44
-# (s eta = 0.62); where the two meet at the centre the doubly shocked state lies beyond
-# the singularity of this EOS, so the solver must hold eta below it and count it, and the
-# stability check must report it instead of producing NaN.
-title: Al slab struck from both sides at 12 km/s (double shock toward s eta = 1)
+# slab struck from both sides at 100 km/s. Each shock alone compresses to eta = u/Us = 0.66
+# (s eta = 0.93); where the two meet at the centre the exact doubly shocked state has
+# s eta = 0.990, at the guard, and the overshoot of the collision goes beyond it, so the
+# solver must hold eta below the singularity and count it, and the stability check must
+# report it instead of producing NaN. (At 12 km/s, this case's speed under the earlier
+# thermal term Gamma rho (e - e_H), the usual rho0 Gamma (e - e_H) stiffens the double
+# shock to s eta = 0.83: far from the guard.)
+title: Al slab struck from both sides at 100 km/s (double shock toward s eta = 1)
 units: cgs
 dimension: 1
 materials:
@@ -14,7 +17,7 @@ regions:
   left:
     shape: {type: box, lower: [-1.0], upper: [0.0]}
     density: 2.703
-    velocity: [1.2e+6]
+    velocity: [1.0e+7]
     eos: al
   slab:
     shape: {type: box, lower: [0.0], upper: [1.0]}
@@ -23,9 +26,9 @@ regions:
   right:
     shape: {type: box, lower: [1.0], upper: [2.0]}
     density: 2.703
-    velocity: [-1.2e+6]
+    velocity: [-1.0e+7]
     eos: al
 particles: {spacing: 0.005}
-control: {max_time: 1.5e-6}
+control: {max_time: 1.0e-7}
 output:
   history: {interval: 1.0e-8}
