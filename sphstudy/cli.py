@@ -1,5 +1,5 @@
-"""The ``sphstudy`` command line: validate, run, schema, import-sphinx, plot, study, report
-and fit.
+"""The ``sphstudy`` command line: validate, run, schema, import-sphinx, plot, export, study,
+report and fit.
 
 Exit codes:
 
@@ -38,6 +38,7 @@ from rich.text import Text
 
 from . import signals
 from .io.atomic import WriteError, write_text
+from .io.export import ExportFormat
 from .io.sphinx import import_file, render_spec_yaml
 from .runner import partial_path, restart_path, run as run_spec
 from .runner.scene import build_scene
@@ -319,6 +320,37 @@ def plot(
         raise typer.Exit(EXIT_SPEC)
     for path in paths:
         typer.echo(str(path))
+
+
+@command()
+def export(
+    result: Path = typer.Argument(..., help="Result file (netCDF4) of a run."),
+    format_: ExportFormat = typer.Option(ExportFormat.vtu, "--format",
+                                         help="vtu: one .vtu per snapshot and a .pvd series "
+                                         "(ParaView)."),
+    output: Path = typer.Option(None, "-o", "--output",
+                                help="Folder to write (default: RESULT's stem + _vtu, beside it)."),
+    force: bool = typer.Option(False, "--force", "--overwrite",
+                               help="Replace an earlier export in that folder."),
+):
+    """Write a run's snapshots for other tools: one VTU file per snapshot time and a PVD
+    series (particles as vertices, every snapshot variable as point data), into a folder
+    that appears whole when the export ends."""
+    from .io import export as exporting
+
+    if not result.exists():
+        _error(f"{result}: file not found")
+        raise typer.Exit(EXIT_SPEC)
+    target = output if output is not None else exporting.default_output(result, format_)
+    try:
+        with exporting.open_result(result) as tree:
+            exporting.check_output(target, force)
+            _writable_file(target)
+            paths = exporting.export(tree, target, format_, force=force, name=result.name)
+    except (exporting.NotAResult, exporting.ExportRefused) as exc:
+        _error(str(exc))
+        raise typer.Exit(EXIT_SPEC)
+    typer.echo(f"{target}: {len(paths) - 1} snapshot files and {paths[-1].name}")
 
 
 @command()

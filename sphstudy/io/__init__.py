@@ -1,1 +1,2 @@
-"""Files from and for other tools: SPHINX deck import, atomic writes."""
+"""Files from and for other tools: SPHINX deck import, VTU export (ParaView), atomic
+writes."""
