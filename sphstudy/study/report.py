@@ -43,7 +43,7 @@ from matplotlib.lines import Line2D
 from rich.table import Table
 
 from ..plotting import save_figures
-from ..verify.convergence import RESOLUTION, convergence_lines, dim_parts
+from ..verify.convergence import RESOLUTION, convergence_lines, dim_parts, value_text
 from ..verify.stability import CRITERIA
 
 __all__ = ["CURVES", "METRICS", "PANEL_DIM", "STYLE_FIELDS", "CurveStyles", "case_table",
@@ -513,7 +513,8 @@ def plot_stability_map(ds: xr.Dataset) -> Figure | None:
         return None
     rows = []
     for parts, case in _cases(ds):
-        label = ", ".join(str(v) for v in parts.values())
+        label = ", ".join(f"{c} {value_text(v)}" if isinstance(v, (bool, np.bool_))
+                          else value_text(v) for c, v in parts.items())
         rows.append((label, case))
     fig = _new_figure(figsize=(1.6 * len(CRITERIA) + 3.0, 0.42 * len(rows) + 1.6),
                       layout="constrained")
