@@ -28,6 +28,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from .io.atomic import write_with
+from .io.export import per_particle_variables
 
 __all__ = ["plot_history", "plot_result", "plot_snapshots"]
 
@@ -151,10 +152,6 @@ def _categories(var: xr.DataArray) -> list[tuple[int, str, Any]]:
     return [item for item in out if item[0] in present]
 
 
-def _per_particle_variables(snaps: xr.Dataset) -> list[str]:
-    return [name for name, v in snaps.data_vars.items() if "particle" in v.dims and name != "position"]
-
-
 def _spacing(tree: Any, positions: np.ndarray) -> float:
     """Lattice spacing: the root attribute `spacing`, else the median nearest-neighbour distance."""
     spacing = _root_attrs(tree).get("spacing")
@@ -261,8 +258,8 @@ def plot_snapshots(tree: Any, color: str = "region", times: Sequence[float] | fl
     if "position" not in snaps or snaps.sizes.get("time", 0) == 0:
         raise ValueError("the result holds no snapshots")
     categorical = color in _CATEGORICAL
-    if not categorical and color not in _per_particle_variables(snaps):
-        available = ", ".join(["region", "group", *[v for v in _per_particle_variables(snaps)
+    if not categorical and color not in per_particle_variables(snaps):
+        available = ", ".join(["region", "group", *[v for v in per_particle_variables(snaps)
                                                       if v not in _CATEGORICAL]])
         raise ValueError(f"no per-particle variable {color!r} in the snapshots; available: {available}")
     if categorical and color not in snaps:

@@ -115,7 +115,7 @@ def test_free_surface_correction_is_bounded():
     """The end particles of a 1D line have half a kernel: corrected about twice, never
     beyond 1 / EIGEN_FLOOR."""
     x = _lattice(1, 30)
-    out, _, L = _rates(x, np.zeros_like(x), None, np.zeros(len(x)), True)
+    _, _, L = _rates(x, np.zeros_like(x), None, np.zeros(len(x)), True)
     end = L[[0, -1], 0, 0]
     assert np.all((end > 1.5) & (end <= 1.0 / EIGEN_FLOOR))
     assert np.isclose(L[15, 0, 0], L[16, 0, 0]) and abs(L[15, 0, 0] - 1.0) < 0.05

@@ -54,7 +54,8 @@ import xarray as xr
 from .atomic import WriteError
 
 __all__ = ["ExportFormat", "ExportRefused", "NotAResult", "check_output", "default_output",
-           "export", "open_result", "point_data", "points", "snapshots", "write_vtu"]
+           "export", "open_result", "per_particle_variables", "point_data", "points",
+           "snapshots", "write_vtu"]
 
 AXES = ("x", "y", "z")
 #: The 9 components of a tensor in a VTU file: the 3x3 matrix row by row.
@@ -151,7 +152,8 @@ def _tensor(values: np.ndarray, slots: list[tuple[int, int]]) -> np.ndarray:
     return out.reshape(-1, 9)
 
 
-def _per_particle(snaps: xr.Dataset) -> list[str]:
+def per_particle_variables(snaps: xr.Dataset) -> list[str]:
+    """The per-particle variables of a result's snapshots, but the positions."""
     return [name for name, v in snaps.data_vars.items()
             if "particle" in v.dims and name != "position"]
 
@@ -181,7 +183,7 @@ def point_data(snaps: xr.Dataset, k: int) -> dict[str, np.ndarray]:
     """Every per-particle array of snapshot ``k`` as it goes into a VTU file (see the
     module docstring), plus the particle index."""
     out: dict[str, np.ndarray] = {}
-    for name in _per_particle(snaps):
+    for name in per_particle_variables(snaps):
         var = snaps[name]
         if "time" in var.dims:
             var = var.isel(time=k)
@@ -222,7 +224,7 @@ def _description(tree: Any, snaps: xr.Dataset, source: str) -> str:
              f"units ({attrs.get('units_system', 'as in the result')}), [1]: dimensionless",
              f"  timestep [{_units_of(snaps['time'])}]: simulated time",
              f"  points [{_units_of(snaps['position'])}]: particle position, x y z"]
-    for name in _per_particle(snaps):
+    for name in per_particle_variables(snaps):
         var = snaps[name]
         kind, _ = _layout(snaps, name)
         text = str(var.attrs.get("long_name", "") or "")

@@ -65,6 +65,8 @@ _STYLE_NAMES = {"smoothing.h_inp": "h/dx"}
 _LINESTYLES = ("-", "--", ":", "-.", (0, (6, 1.5, 1, 1.5, 1, 1.5)), (0, (9, 2.5)),
                (0, (1, 3)), (0, (4, 1, 1, 1)))
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "p", "h", "*", "d", "8", "H")
+#: Artist ids (``set_gid``) of the order written at a curve's end and of a reference line's label.
+CURVE_END, REFERENCE = "curve-end", "reference-label"
 #: Colour of the legend's entries for line styles and markers (in no palette).
 _KEY_COLOUR = "black"
 
@@ -322,7 +324,7 @@ def _panel_grid(fig: Figure, n: int, ncols: int) -> list[Axes]:
 def _spread_labels(ax: Axes, gap_pt: float = 7.5) -> None:
     """Move the `ax` annotations written at curve ends (offset in points) apart vertically
     so that no two overlap, each staying as near its point as the others allow."""
-    notes = [a for a in ax.texts if getattr(a, "_curve_end", False)]
+    notes = [a for a in ax.texts if a.get_gid() == CURVE_END]
     if len(notes) < 2:
         return
     ax.autoscale_view()
@@ -385,7 +387,7 @@ def plot_metrics(ds: xr.Dataset) -> Figure | None:
                 note = ax.annotate(label, xy=(0.01, values[0]), xycoords=ax.get_yaxis_transform(),
                                    xytext=(0, 2), textcoords="offset points", va="bottom",
                                    fontsize=6.5, color=kw["color"])
-                note._reference = True
+                note.set_gid(REFERENCE)
             else:
                 ax.plot(factor, values, lw=1.3, label=label, **kw)
             if r == 0:
@@ -395,7 +397,7 @@ def plot_metrics(ds: xr.Dataset) -> Figure | None:
             ax = grid[r, k]
             ax.autoscale_view()
             for note in ax.texts:  # below a reference line near the top of the panel
-                if getattr(note, "_reference", False):
+                if note.get_gid() == REFERENCE:
                     y = ax.transData.transform((ax.get_xlim()[0], note.xy[1]))
                     if ax.transAxes.inverted().transform(y)[1] > 0.8:
                         note.xyann = (0, -2)
@@ -480,7 +482,7 @@ def plot_error_vs_time(ds: xr.Dataset) -> Figure | None:
             note = ax.annotate(f"p = {p:.2f}" if np.isfinite(p) else "p = —",
                                xy=(x[end], y[end]), xytext=(5, 0), textcoords="offset points",
                                va="center", fontsize=6.5, color=kw["color"])
-            note._curve_end = True
+            note.set_gid(CURVE_END)
             drawn.append((line.at, kw))
         for k in range(nrows):
             ax = grid[k, col]
