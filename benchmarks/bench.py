@@ -11,8 +11,24 @@ particle-steps/s, pair evaluations/s, mean neighbours, seconds per step by phase
 then the ratios the performance targets are stated in; once, the compile time on an
 empty numba cache and the start-up time after it. Not part of the test suite.
 
+``--scenes`` picks the scenes measured (by default the three above: ``solid``,
+``corrected``, ``fluid``). The scene ``solid3d`` is the 3D seed scene,
+``studies/seed_partial_3d.yaml`` (rod on the cone's flank; strength, two groups, partial
+disconnect 0.5, about 100 neighbours) at the same particle counts, so that
+``--scenes solid solid3d --sizes 100000 1000000 --threads 1 2`` measures the 2D and 3D
+seed scenes side by side. With both in the table it then prints, for each size and thread
+count, the 3D pair evaluations/s per core over the 2D figure (target 0.75 or more: within
+25 %); with solid3d rows, also the 3D cost per particle-step at the largest size over that
+at the smallest, per thread count (the cost ratio, target at most 1.3), and the 3D bytes
+per particle at each size (target at most 1536). Figures are printed, not asserted.
+Each worker first runs one step of the same scene kind at a small size (300 particles in
+2D, 3000 in 3D, where 300 leave the rod without a particle), so that the kernels it needs
+are compiled before the clock starts; a large size runs few steps (at least 3).
+
 Usage: ``python benchmarks/bench.py [--sizes 3000 30000 300000] [--threads 1 2]
-[--repeats 3] [--json FILE]``.
+[--repeats 3] [--scenes solid corrected fluid solid3d] [--json FILE]``; the JSON has
+every row (with ``size``, the count asked for, and ``n``, the particles built) and the
+ratios printed.
 """
 
 from __future__ import annotations
@@ -33,6 +49,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 SEED = ROOT / "studies" / "seed_scene.yaml"
+SEED_3D = ROOT / "studies" / "seed_partial_3d.yaml"
 PHASES = ("neighbours", "pairs", "pointwise", "update", "output")
 
 
@@ -52,17 +69,30 @@ def machine() -> str:
             f"numba {numba.__version__}")
 
 
-#: The scenes a row is measured for: the seed scene, with the gradient correction, fluid.
+#: The scenes a row is measured for by default: the seed scene, with the gradient
+#: correction, fluid.
 SCENES = ("solid", "corrected", "fluid")
-LABELS = {"solid": "solid+disconn", "corrected": "  + correction", "fluid": "fluid, no grp"}
+#: Every scene ``--scenes`` may name: those and the 3D seed scene (partial 0.5).
+ALL_SCENES = (*SCENES, "solid3d")
+LABELS = {"solid": "solid+disconn", "corrected": "  + correction", "fluid": "fluid, no grp",
+          "solid3d": "3D solid+disc"}
+#: Particles of the worker's warm-up scene: at 300 (or 1000) the 3D rod gets no particle.
+WARMUP = {"solid3d": 3000}
+#: Targets of the 3D issue: 3D pair evaluations/s per core over the 2D figure at least
+#: this (within 25 %), cost per particle-step largest/smallest size at most this, bytes
+#: per particle at most this.
+TARGET_3D_2D, TARGET_COST, TARGET_BYTES = 0.75, 1.3, 1536
 
 
 def scene_spec(n: int, scene: str):
     """The seed scene at ``n`` particles (partial 0.5), with the gradient correction, or
-    its particles as a fluid."""
+    its particles as a fluid; for ``solid3d`` the 3D seed scene (partial 0.5)."""
     import sphstudy
 
-    data = sphstudy.load_spec(SEED).model_dump(by_alias=True, exclude_none=True)
+    if scene not in ALL_SCENES:
+        raise ValueError(f"unknown scene {scene!r}; one of {', '.join(ALL_SCENES)}")
+    path = SEED_3D if scene == "solid3d" else SEED
+    data = sphstudy.load_spec(path).model_dump(by_alias=True, exclude_none=True)
     data["particles"] = {"nparticles": n}
     data["output"] = {"history": {"interval": data["control"]["max_time"] / 2000}}
     data["gradient_correction"] = scene == "corrected"
@@ -94,7 +124,8 @@ def worker(n: int, threads: int, steps: int, repeats: int, scene: str) -> dict:
         sim.initialise()
         return scene, sim
 
-    _, tiny = simulation(scene_spec(300, scene))  # load every compiled kernel first
+    # load every compiled kernel first, on a small scene of the same kind (3D for solid3d)
+    _, tiny = simulation(scene_spec(WARMUP.get(scene, 300), scene))
     tiny.step()
     del tiny
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
@@ -126,7 +157,8 @@ def worker(n: int, threads: int, steps: int, repeats: int, scene: str) -> dict:
     npart = len(sim.state.m)
     med = lambda f: float(np.median([f(r) for r in runs]))  # noqa: E731
     return {
-        "n": npart, "threads": threads, "scene": scene, "steps": steps, "repeats": repeats,
+        "size": n, "n": npart, "dimension": spec.dimension, "threads": threads,
+        "scene": scene, "steps": steps, "repeats": repeats,
         "particle_steps_per_s": med(lambda r: npart * steps / r["wall"]),
         "pairs_per_s": med(lambda r: r["pairs"] / r["wall"]),
         "mean_neighbours": med(lambda r: r["pairs"] / (npart * steps)),
@@ -170,21 +202,70 @@ def _median_run(runs: list[dict]) -> dict:
     return out
 
 
-def _print_ratios(results: list[dict], args) -> None:
-    """The ratios the performance targets are stated in, from the table's rows."""
-    def row(n, threads, scene="solid"):
-        return next((r for r in results if r["n"] == n and r["threads"] == threads
+def _print_ratios(results: list[dict], args) -> dict:
+    """The ratios the performance targets are stated in, from the table's rows (rows are
+    matched by the particle count asked for, ``size``: the scenes build slightly different
+    counts). Returns them for the JSON output."""
+    def row(size, threads, scene="solid"):
+        return next((r for r in results if r["size"] == size and r["threads"] == threads
                      and r["scene"] == scene), None)
-    ns = sorted({r["n"] for r in results})
-    for a, b in itertools.pairwise(ns):
+
+    def cost(a, b):  # cost per particle-step in row b over that in row a
+        return a["particle_steps_per_s"] / b["particle_steps_per_s"]
+
+    ratios = {"cost_2d": [], "threads_2_over_1": [], "pairs_per_core_3d_over_2d": [],
+              "cost_3d": [], "bytes_per_particle_3d": []}
+    sizes = sorted({r["size"] for r in results})
+    for a, b in itertools.pairwise(sizes):
         for threads in args.threads:
             ra, rb = row(a, threads), row(b, threads)
-            print(f"cost per particle-step at {b} / at {a}, {threads} thread(s), solid: "
-                  f"{ra['particle_steps_per_s'] / rb['particle_steps_per_s']:.2f}")
+            if ra and rb:
+                ratios["cost_2d"].append({"sizes": [a, b], "threads": threads,
+                                          "ratio": cost(ra, rb)})
+                print(f"cost per particle-step at {rb['n']} / at {ra['n']}, {threads} "
+                      f"thread(s), solid: {cost(ra, rb):.2f}")
     if 1 in args.threads and 2 in args.threads:
-        for n in ns:
-            print(f"2 threads / 1 thread at {n}, solid: "
-                  f"{row(n, 2)['particle_steps_per_s'] / row(n, 1)['particle_steps_per_s']:.2f}")
+        for scene in ("solid", "solid3d"):
+            for size in sizes:
+                r1, r2 = row(size, 1, scene), row(size, 2, scene)
+                if r1 and r2:
+                    ratio = r2["particle_steps_per_s"] / r1["particle_steps_per_s"]
+                    ratios["threads_2_over_1"].append({"scene": scene, "size": size,
+                                                       "ratio": ratio})
+                    print(f"2 threads / 1 thread at {r1['n']}, {scene}: {ratio:.2f}")
+    # the 3D issue's figures: 3D against 2D at the same size and threads, and 3D alone
+    for threads in args.threads:
+        for size in sizes:
+            r2d, r3d = row(size, threads), row(size, threads, "solid3d")
+            if r2d and r3d:
+                per2, per3 = r2d["pairs_per_s"] / threads, r3d["pairs_per_s"] / threads
+                ratios["pairs_per_core_3d_over_2d"].append(
+                    {"size": size, "threads": threads, "pairs_per_s_per_core_2d": per2,
+                     "pairs_per_s_per_core_3d": per3, "ratio": per3 / per2})
+                print(f"3D/2D pair evaluations per second per core at {size} asked "
+                      f"({r3d['n']} 3D, {r2d['n']} 2D particles), {threads} thread(s): "
+                      f"{per3:.3g} / {per2:.3g} = {per3 / per2:.2f} "
+                      f"(target {TARGET_3D_2D} or more)")
+    sizes3d = sorted({r["size"] for r in results if r["scene"] == "solid3d"})
+    if len(sizes3d) > 1:
+        a, b = sizes3d[0], sizes3d[-1]
+        for threads in args.threads:
+            ra, rb = row(a, threads, "solid3d"), row(b, threads, "solid3d")
+            if ra and rb:
+                ratios["cost_3d"].append({"sizes": [a, b], "threads": threads,
+                                          "ratio": cost(ra, rb)})
+                print(f"cost ratio, cost per particle-step at {rb['n']} / at {ra['n']}, "
+                      f"{threads} thread(s), solid3d: {cost(ra, rb):.2f} "
+                      f"(target at most {TARGET_COST})")
+    for size in sizes3d:
+        for threads in args.threads:
+            r = row(size, threads, "solid3d")
+            if r:
+                ratios["bytes_per_particle_3d"].append(
+                    {"size": size, "threads": threads, "bytes": r["bytes_per_particle"]})
+                print(f"bytes per particle at {r['n']}, {threads} thread(s), solid3d: "
+                      f"{r['bytes_per_particle']:.0f} (target at most {TARGET_BYTES})")
+    return ratios
 
 
 def steps_for(n: int) -> int:
@@ -196,6 +277,9 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[3000, 30000, 300000])
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--scenes", nargs="+", choices=ALL_SCENES, default=list(SCENES),
+                        help="Scenes measured, alternating (default: %(default)s); "
+                             "solid3d is the 3D seed scene.")
     parser.add_argument("--json", type=Path, default=None, help="Also write the figures here.")
     parser.add_argument("--worker", nargs=5, help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -218,12 +302,13 @@ def main() -> None:
         for threads in args.threads:
             # the scenes alternate, a fresh process each time, so that a slow spell of a
             # shared machine falls on all; the figures are medians over the processes
-            runs = {scene: [] for scene in SCENES}
+            scenes = list(dict.fromkeys(args.scenes))
+            runs = {scene: [] for scene in scenes}
             for _ in range(args.repeats):
-                for scene in SCENES:
+                for scene in scenes:
                     runs[scene].append(_run_worker(n, threads, steps_for(n), 1, scene))
             row = {}
-            for scene in SCENES:
+            for scene in scenes:
                 r = row[scene] = _median_run(runs[scene])
                 results.append(r)
                 phases = " ".join(f"{r['phases_s_per_step'][p]:10.2e}" for p in PHASES)
@@ -232,13 +317,16 @@ def main() -> None:
                       f"{r['mean_neighbours']:5.1f} {r['s_per_step']:8.2e} {phases} "
                       f"{r['bytes_per_particle']:10.0f}", flush=True)
             for scene in ("corrected", "fluid"):
+                if scene not in row or "solid" not in row:
+                    continue
                 print(f"{'':9} {threads:3d} {scene} per particle-step "
                       f"{row[scene]['s_per_step'] / row['solid']['s_per_step']:.3f} of solid "
                       f"(processes alternating, medians of {args.repeats})", flush=True)
-    _print_ratios(results, args)
+    ratios = _print_ratios(results, args)
     if args.json:
         args.json.write_text(json.dumps({"machine": machine(), "startup_cold_s": cold,
-                                         "startup_warm_s": warm, "runs": results}, indent=1))
+                                         "startup_warm_s": warm, "scenes": args.scenes,
+                                         "runs": results, "ratios": ratios}, indent=1))
 
 
 if __name__ == "__main__":

@@ -7,7 +7,8 @@ principal stress, 0 otherwise, then rotated back. The pair loop adds
 ``f_ij^n (R_i + R_j)`` to the stress term of the momentum sum, with
 ``f_ij = W(r_ij, h_ij) / W(dp, h_ij)`` and ``dp = h_ij / h_inp`` the particle spacing the
 smoothing length implies, and adds the matching work to the energy sum, so total energy
-stays conserved. In 2D plane strain only the in-plane principal stresses enter.
+stays conserved. In 2D plane strain only the in-plane principal stresses enter; in 3D the
+frame is that of the full tensor (``numpy.linalg.eigh``).
 
 A scene without artificial stress allocates no ``R`` (zero rows) and skips the term.
 """
@@ -21,6 +22,25 @@ def _repulsion(sigma, rho2, eps):
     return -eps * sigma / rho2 if sigma > 0.0 else 0.0
 
 
+@njit(cache=True)
+def _principal_3d(p, S, i, solid, rho2, eps, out):
+    """``out`` = the repulsion of ``sigma = -p I + S_i`` built in its principal frame."""
+    sigma = np.zeros((3, 3))
+    for a in range(3):
+        if solid:
+            for b in range(3):
+                sigma[a, b] = S[i, a, b]
+        sigma[a, a] -= p
+    lam, vec = np.linalg.eigh(sigma)
+    for a in range(3):
+        for b in range(a, 3):
+            acc = 0.0
+            for k in range(3):
+                acc += vec[a, k] * vec[b, k] * _repulsion(lam[k], rho2, eps)
+            out[a, b] = acc
+            out[b, a] = acc
+
+
 @njit(cache=True, parallel=True)
 def artificial_stress(p, S, rho, eps, R):
     """Fill ``R`` (N, dim, dim) from ``sigma = -P I + S`` (``S`` with zero rows: a fluid)."""
@@ -31,6 +51,9 @@ def artificial_stress(p, S, rho, eps, R):
         a = -p[i] + (S[i, 0, 0] if solid else 0.0)
         if dim == 1:
             R[i, 0, 0] = _repulsion(a, rho2, eps)
+            continue
+        if dim == 3:
+            _principal_3d(p[i], S, i, solid, rho2, eps, R[i])
             continue
         b = S[i, 0, 1] if solid else 0.0
         c = -p[i] + (S[i, 1, 1] if solid else 0.0)

@@ -21,7 +21,8 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import SUPPORT, kernel_dwq
-from .neighbours import col_span, row_span, search_radius
+from .components import vector
+from .neighbours import row_range, rows_around, search_radius
 
 #: Smallest eigenvalue of M that is inverted as it is (docs/choices.md, "Gradient correction").
 EIGEN_FLOOR = 0.25
@@ -45,32 +46,45 @@ def _inverse_2x2(mxx, mxy, myy):
     return fb * c * c + fs * s * s, (fb - fs) * c * s, fb * s * s + fs * c * c
 
 
+@njit(cache=True)
+def _floored_inverse(M):
+    """The inverse of the symmetric 3 x 3 ``M`` (in place), its eigenvalues floored."""
+    w, vec = np.linalg.eigh(M)
+    for a in range(3):
+        for b in range(3):
+            acc = 0.0
+            for k in range(3):
+                acc += vec[a, k] * vec[b, k] / max(w[k], EIGEN_FLOOR)
+            M[a, b] = acc
+
+
 @njit(cache=True, parallel=True)
-def correction_matrices(x, m, rho, h, kernel, lo, size, ncx, ncy, start, order, hnear, L):
+def correction_matrices(x, m, rho, h, kernel, lo, size, nc, start, order, hnear, L):
     """Fill ``L`` (N, dim, dim) with each particle's correction ``M_i^-1``. The inputs are
     in cell order, as ``forces.pair_rates`` takes them, and so is ``L``; the pairs are
     those of the pair loop (``j != i`` within ``2 h_ij``)."""
-    n, dim = x.shape
-    two_d = dim > 1
+    n = x.shape[0]
+    dim = len(nc)  # compile-time, as in forces.pair_rates
     for i in prange(n):
         ui = np.uint64(i)
-        xi = x[i, 0]
-        yi = x[i, 1] if two_d else 0.0
+        xi, yi, zi = vector(x, i, dim)
         hi = h[i]
-        mxx = 0.0
-        mxy = 0.0
-        myy = 0.0
-        reach = search_radius(xi, yi, hi, lo, size, ncx, ncy, hnear)
-        ky0, ky1 = row_span(yi, reach, lo, size, ncy)
-        for ky in range(ky0, ky1 + 1):
-            kx0, kx1 = col_span(ky, xi, yi, reach, lo, size, ncx, ncy)
-            row = ky * ncx
-            for j in range(np.uint64(start[row + kx0]), np.uint64(start[row + kx1 + 1])):
+        M = np.zeros((3, 3))
+        reach = search_radius(xi, yi, zi, hi, lo, size, nc, hnear)
+        block = rows_around(yi, zi, reach, lo, size, nc)
+        for row in range(block[2]):
+            first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
+            for j in range(np.uint64(first), np.uint64(end)):
                 if j == ui:
                     continue
-                dx = xi - x[j, 0]
-                dy = yi - x[j, 1] if two_d else 0.0
+                xj, yj, zj = vector(x, j, dim)
+                dx = xi - xj
+                dy = yi - yj
                 r2 = dx * dx + dy * dy
+                dz = 0.0
+                if dim > 2:
+                    dz = zi - zj
+                    r2 += dz * dz
                 hij = 0.5 * (hi + h[j])
                 rs = SUPPORT * hij
                 if r2 >= rs * rs or r2 == 0.0:
@@ -79,14 +93,22 @@ def correction_matrices(x, m, rho, h, kernel, lo, size, ncx, ncy, start, order, 
                 ih = 1.0 / hij
                 # (x_j - x_i)^a dW/dx_i^b = -dx^a (dW/dr / r) dx^b
                 f = -(m[j] / rho[j]) * kernel_dwq(kernel, r * ih, ih, dim) / r
-                mxx += f * dx * dx
-                mxy += f * dx * dy
-                myy += f * dy * dy
-        if two_d:
-            lxx, lxy, lyy = _inverse_2x2(mxx, mxy, myy)
+                M[0, 0] += f * dx * dx
+                M[0, 1] += f * dx * dy
+                M[1, 1] += f * dy * dy
+                if dim > 2:
+                    M[0, 2] += f * dx * dz
+                    M[1, 2] += f * dy * dz
+                    M[2, 2] += f * dz * dz
+        if dim == 1:
+            L[i, 0, 0] = 1.0 / max(M[0, 0], EIGEN_FLOOR)
+        elif dim == 2:
+            lxx, lxy, lyy = _inverse_2x2(M[0, 0], M[0, 1], M[1, 1])
             L[i, 0, 0] = lxx
             L[i, 0, 1] = lxy
             L[i, 1, 0] = lxy
             L[i, 1, 1] = lyy
         else:
-            L[i, 0, 0] = 1.0 / max(mxx, EIGEN_FLOOR)
+            M[1, 0], M[2, 0], M[2, 1] = M[0, 1], M[0, 2], M[1, 2]
+            _floored_inverse(M)
+            L[i, :, :] = M

@@ -44,8 +44,9 @@ NO_COUPLING = PairCoupling(np.ones((1, 1)), False, NORMAL_STRESS, False, True)
 
 
 @njit(cache=True)  # not inlined in numba's IR: its ``sig is None`` branch is pruned by type
-def in_tension(criterion, i, j, nx, ny, vdotx, sig, rho, p, two_d):
-    """Is pair (i, j) in tension? ``n = (nx, ny)`` is the unit vector from j to i.
+def in_tension(criterion, i, j, nx, ny, nz, vdotx, sig, rho, p, dim):
+    """Is pair (i, j) in tension? ``n = (nx, ny, nz)`` is the unit vector from j to i
+    (components beyond ``dim`` are 0).
 
     ``normal_stress``: ``(n.sigma_i.n + n.sigma_j.n) / 2 > 0``, with ``sig = sigma/rho^2``
     (``None`` for a fluid, whose normal stress is ``-P``: then as ``pressure``);
@@ -57,9 +58,12 @@ def in_tension(criterion, i, j, nx, ny, vdotx, sig, rho, p, two_d):
         return p[i] + p[j] < 0.0
     si = nx * nx * sig[i, 0, 0]
     sj = nx * nx * sig[j, 0, 0]
-    if two_d:
+    if dim > 1:
         si += 2.0 * nx * ny * sig[i, 0, 1] + ny * ny * sig[i, 1, 1]
         sj += 2.0 * nx * ny * sig[j, 0, 1] + ny * ny * sig[j, 1, 1]
+    if dim > 2:
+        si += 2.0 * (nx * sig[i, 0, 2] + ny * sig[i, 1, 2]) * nz + nz * nz * sig[i, 2, 2]
+        sj += 2.0 * (nx * sig[j, 0, 2] + ny * sig[j, 1, 2]) * nz + nz * nz * sig[j, 2, 2]
     return rho[i] * rho[i] * si + rho[j] * rho[j] * sj > 0.0
 
 

@@ -14,8 +14,10 @@ import numpy as np
 from . import eos
 from .materials import SHEAR, YIELD
 
-#: Components of ``stressd``, in output order.
-STRESS_COMPONENTS = ("xx", "yy", "zz", "xy")
+def stress_components(dim):
+    """Components of ``stressd``, in output order: the whole symmetric tensor in 3D; in
+    1D and 2D the four that are not zero (``xz = yz = 0``)."""
+    return ("xx", "yy", "zz", "xy", "yz", "xz") if dim == 3 else ("xx", "yy", "zz", "xy")
 
 
 def eos_now(state, table, idx):
@@ -27,24 +29,34 @@ def eos_now(state, table, idx):
     return p, csq
 
 
-def deviator3(state, idx):
-    """Deviatoric stress components (xx, yy, zz, xy) of particles ``idx``, shape (n, 4)."""
-    out = np.zeros((len(idx), 4))
+def deviator_components(state, idx):
+    """Deviatoric stress components of particles ``idx`` in the order of
+    :func:`stress_components`, shape (n, 4) or, in 3D, (n, 6)."""
+    dim = state.x.shape[1]
+    out = np.zeros((len(idx), len(stress_components(dim))))
     if not state.strength:
         return out
     s = state.S[idx]
     out[:, 0] = s[:, 0, 0]
-    if s.shape[1] == 1:
+    if dim == 1:
         out[:, 1] = out[:, 2] = -0.5 * s[:, 0, 0]
-    else:
+    elif dim == 2:
         out[:, 1] = s[:, 1, 1]
         out[:, 2] = -(s[:, 0, 0] + s[:, 1, 1])
         out[:, 3] = s[:, 0, 1]
+    else:
+        out[:, 1:] = s[:, (1, 2, 0, 1, 0), (1, 2, 1, 2, 2)]
     return out
 
 
 def _max_principal(p, d):
-    """Largest eigenvalue of sigma = -P I + S (the in-plane block and sigma_zz)."""
+    """Largest eigenvalue of sigma = -P I + S (in 2D, of the in-plane block and sigma_zz)."""
+    if d.shape[1] == 6:
+        xx, yy, zz, xy, yz, xz = d.T
+        sigma = np.stack([np.stack([xx, xy, xz], -1), np.stack([xy, yy, yz], -1),
+                          np.stack([xz, yz, zz], -1)], -2)
+        sigma[:, (0, 1, 2), (0, 1, 2)] -= p[:, None]
+        return np.linalg.eigvalsh(sigma)[:, -1]
     sxx, syy, szz, sxy = (d[:, k] - (p if k < 3 else 0.0) for k in range(4))
     mid = 0.5 * (sxx + syy)
     rad = np.sqrt((0.5 * (sxx - syy)) ** 2 + sxy**2)
@@ -52,14 +64,15 @@ def _max_principal(p, d):
 
 
 def _equivalent_strain_rate(state, idx):
-    """``sqrt(2/3 e':e')`` of the strain rate ``edot`` (3D deviator, ``edot_zz = 0``)."""
+    """``sqrt(2/3 e':e')`` of the strain rate ``edot`` (3D deviator; ``edot_zz = 0`` in 1D
+    and 2D)."""
     g = state.grad[idx]
     if g.shape[0] == 0:
         return np.zeros(len(idx))
     e = 0.5 * (g + np.swapaxes(g, 1, 2))
     trace = np.trace(e, axis1=1, axis2=2)
     third = trace / 3.0
-    # in-plane block minus third*I, plus the out-of-plane diagonal (-third each)
+    # the dim x dim block minus third*I, plus the diagonal beyond dim (-third each)
     sq = np.sum(e * e, axis=(1, 2)) - 2.0 * third * trace + 3.0 * third * third
     return np.sqrt(np.maximum(2.0 / 3.0 * sq, 0.0))
 
@@ -80,7 +93,7 @@ class Fields:
 
     @cached_property
     def dev(self):
-        return deviator3(self.state, self.idx)
+        return deviator_components(self.state, self.idx)
 
 
 def pressure(f):
@@ -113,7 +126,7 @@ def first_invariant(f):
 
 def sqrt_second_invariant(f):
     d = f.dev
-    return np.sqrt(0.5 * (np.sum(d[:, :3] ** 2, axis=1) + 2.0 * d[:, 3] ** 2))
+    return np.sqrt(0.5 * (np.sum(d[:, :3] ** 2, axis=1) + 2.0 * np.sum(d[:, 3:] ** 2, axis=1)))
 
 
 def deviator(f):

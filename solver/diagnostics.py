@@ -5,7 +5,8 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import SUPPORT, kernel_w
-from .neighbours import col_span, row_span, search_radius
+from .components import vector
+from .neighbours import row_range, rows_around, search_radius
 
 
 @njit(cache=True)
@@ -105,14 +106,14 @@ def group_pair_counts(stats, group, a, b):
 
 
 @njit(cache=True, parallel=True)
-def closest_pair_fraction(x, m, rho, h, lo, size, ncx, ncy, start, order, hnear, out):
+def closest_pair_fraction(x, m, rho, h, lo, size, nc, start, order, hnear, out):
     """``out_i = min_j r_ij / d_ij`` over neighbours within the support, with
     ``d_ij = (d_i + d_j) / 2`` and ``d_i = (m_i / rho_i)^(1/dim)`` the local particle
     spacing: 1 on an undisturbed lattice, near 0 where particles clump in pairs; inf for
     a particle without neighbours. The spacing comes from the density, not from h, so the
     measure does not depend on how h is chosen."""
-    n, dim = x.shape
-    two_d = dim > 1
+    n = x.shape[0]
+    dim = len(nc)
     spacing = np.empty(n)
     for i in prange(n):
         spacing[i] = (m[i] / rho[i]) ** (1.0 / dim)
@@ -120,19 +121,23 @@ def closest_pair_fraction(x, m, rho, h, lo, size, ncx, ncy, start, order, hnear,
         ui = np.uint64(i)
         best = np.inf  # of (r_ij / d_ij)^2: one square root per particle, not per pair
         di = spacing[i]
-        xi, yi = x[i, 0], x[i, 1] if two_d else 0.0
-        reach = search_radius(xi, yi, h[i], lo, size, ncx, ncy, hnear)
-        ky0, ky1 = row_span(yi, reach, lo, size, ncy)
-        for ky in range(ky0, ky1 + 1):
-            kx0, kx1 = col_span(ky, xi, yi, reach, lo, size, ncx, ncy)
-            row = ky * ncx  # a row's cells are contiguous in cell order
-            for k in range(start[row + kx0], start[row + kx1 + 1]):
+        xi, yi, zi = vector(x, i, dim)
+        reach = search_radius(xi, yi, zi, h[i], lo, size, nc, hnear)
+        block = rows_around(yi, zi, reach, lo, size, nc)
+        for row in range(block[2]):
+            first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
+            for k in range(first, end):
                 j = np.uint64(order[k])  # unsigned: no wraparound on the loads (pair_rates)
                 if j == ui:
                     continue
-                dx = xi - x[j, 0]
-                dy = yi - x[j, 1] if two_d else 0.0
+                xj, yj, zj = vector(x, j, dim)
+                dx = xi - xj
+                dy = yi - yj
                 r2 = dx * dx + dy * dy
+                dz = 0.0
+                if dim > 2:
+                    dz = zi - zj
+                    r2 += dz * dz
                 rs = SUPPORT * 0.5 * (h[i] + h[j])
                 if r2 < rs * rs:
                     dij = 0.5 * (di + spacing[j])

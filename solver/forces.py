@@ -10,7 +10,8 @@ momentum and energy to round-off.
 Every pair term is multiplied by the pair weight ``w_ij`` of ``coupling.py`` (through
 ``m_j w_ij``); with ``stress_only`` a weight outside [0, 1] multiplies only the stress
 force and its work, and the other terms take it held in [0, 1] (docs/model.md section
-5). Vectors and tensors are held in scalars, so the loop allocates nothing.
+5). Vectors and tensors are held in scalars padded to three dimensions
+(``components.py``), so the loop allocates nothing and serves 1, 2 and 3 dimensions.
 Physics a scene does not use arrives as ``None`` and is compiled out (docs/choices.md,
 "Neighbour search and memory locality").
 """
@@ -20,12 +21,13 @@ from numba import njit, prange
 
 from .coupling import CROSS, CUT, PARTIAL, TENSION, clipped, in_tension, pair_weight
 from .kernels import SUPPORT, kernel_dwq, kernel_w, kernel_wq
-from .neighbours import col_span, row_span, search_radius
+from .components import symmetric, vector
+from .neighbours import row_range, rows_around, search_radius
 
 
 @njit(cache=True, parallel=True)
 def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kernel,
-               alpha, beta, eps, lo, size, ncx, ncy, start, order, hnear, coupling, astress,
+               alpha, beta, eps, lo, size, nc, start, order, hnear, coupling, astress,
                dv, drho, de, grad, nn, mumax, stats):
     """Fill the rates of all particles. The inputs are in cell order (particles
     ``start[c]`` to ``start[c + 1] - 1`` lie in cell c; ``ordering.py`` puts them so); the
@@ -42,8 +44,10 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
     the kernel at one spacing for unit h. ``L`` (cell order, or ``None``) is the gradient
     correction of ``correction.py``: every pair term then uses ``(L_i + L_j)/2 grad W_ij``.
     """
-    n, dim = x.shape
+    n = x.shape[0]
+    dim = len(nc)  # a compile-time constant: the branches on it fold away
     two_d = dim > 1
+    three_d = dim > 2
     weights, objects, criterion = coupling.weights, coupling.objects, coupling.criterion
     stress_only = coupling.stress_only
     an, iw_dp = astress
@@ -54,55 +58,46 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
         if group is not None:
             gi = group[i]
             stats[o, :, :] = 0
-        xi = x[i, 0]
-        yi = x[i, 1] if two_d else 0.0
-        vxi = v[i, 0]
-        vyi = v[i, 1] if two_d else 0.0
+        xi, yi, zi = vector(x, i, dim)
+        vxi, vyi, vzi = vector(v, i, dim)
         hi = h[i]
         rhoi = rho[i]
         ci = c[i]
         if sig is not None:
-            sxxi = sig[i, 0, 0]
-            sxyi = sig[i, 0, 1] if two_d else 0.0
-            syyi = sig[i, 1, 1] if two_d else 0.0
+            sxxi, sxyi, sxzi, syyi, syzi, szzi = symmetric(sig, i, dim)
         else:
             sxxi = -p[i] / (rhoi * rhoi)
-            sxyi = 0.0
-            syyi = sxxi
+            sxyi = sxzi = syzi = 0.0
+            syyi = szzi = sxxi
         if R is not None:
-            rxxi = R[i, 0, 0]
-            rxyi = R[i, 0, 1] if two_d else 0.0
-            ryyi = R[i, 1, 1] if two_d else 0.0
+            rxxi, rxyi, rxzi, ryyi, ryzi, rzzi = symmetric(R, i, dim)
         if L is not None:
-            lxxi = L[i, 0, 0]
-            lxyi = L[i, 0, 1] if two_d else 0.0
-            lyyi = L[i, 1, 1] if two_d else 0.0
-        ax = 0.0
-        ay = 0.0
-        txx = 0.0
-        txy = 0.0
-        tyx = 0.0
-        tyy = 0.0
-        gxx = 0.0
-        gxy = 0.0
-        gyx = 0.0
-        gyy = 0.0
+            lxxi, lxyi, lxzi, lyyi, lyzi, lzzi = symmetric(L, i, dim)
+        ax = ay = az = 0.0
+        txx = txy = txz = tyx = tyy = tyz = tzx = tzy = tzz = 0.0
+        gxx = gxy = gxz = gyx = gyy = gyz = gzx = gzy = gzz = 0.0
         qvisc = 0.0
         qrep = 0.0
         count = 0
         mmax = 0.0
-        reach = search_radius(xi, yi, hi, lo, size, ncx, ncy, hnear)
-        ky0, ky1 = row_span(yi, reach, lo, size, ncy)
-        for ky in range(ky0, ky1 + 1):
-            kx0, kx1 = col_span(ky, xi, yi, reach, lo, size, ncx, ncy)
-            row = ky * ncx  # a row's cells are contiguous in cell order
+        reach = search_radius(xi, yi, zi, hi, lo, size, nc, hnear)
+        block = rows_around(yi, zi, reach, lo, size, nc)
+        for row in range(block[2]):
+            first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
             # j unsigned: numba then drops the negative-index wraparound from each load
-            for j in range(np.uint64(start[row + kx0]), np.uint64(start[row + kx1 + 1])):
+            for j in range(np.uint64(first), np.uint64(end)):
                 if j == ui:
                     continue
-                dx = xi - x[j, 0]
-                dy = yi - x[j, 1] if two_d else 0.0
+                # z terms only under ``three_d``: 0 * a is not 0 for every a, so padding
+                # with zeros would leave their arithmetic in the 1D and 2D code
+                xj, yj, zj = vector(x, j, dim)
+                dx = xi - xj
+                dy = yi - yj
                 r2 = dx * dx + dy * dy
+                dz = 0.0
+                if three_d:
+                    dz = zi - zj
+                    r2 += dz * dz
                 hij = 0.5 * (hi + h[j])
                 rs = SUPPORT * hij
                 if r2 >= rs * rs:
@@ -116,17 +111,33 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
                 fac = kernel_dwq(kernel, q, ih, dim) / r
                 gx = fac * dx
                 gy = fac * dy
+                gz = fac * dz if three_d else 0.0
                 if L is not None:  # symmetric in i and j: G_ij stays antisymmetric
-                    lxx = 0.5 * (lxxi + L[j, 0, 0])
-                    if two_d:
-                        lxy = 0.5 * (lxyi + L[j, 0, 1])
-                        lyy = 0.5 * (lyyi + L[j, 1, 1])
+                    lxxj, lxyj, lxzj, lyyj, lyzj, lzzj = symmetric(L, j, dim)
+                    lxx = 0.5 * (lxxi + lxxj)
+                    if three_d:
+                        lxy = 0.5 * (lxyi + lxyj)
+                        lxz = 0.5 * (lxzi + lxzj)
+                        lyy = 0.5 * (lyyi + lyyj)
+                        lyz = 0.5 * (lyzi + lyzj)
+                        lzz = 0.5 * (lzzi + lzzj)
+                        gx, gy, gz = (lxx * gx + lxy * gy + lxz * gz,
+                                      lxy * gx + lyy * gy + lyz * gz,
+                                      lxz * gx + lyz * gy + lzz * gz)
+                    elif two_d:
+                        lxy = 0.5 * (lxyi + lxyj)
+                        lyy = 0.5 * (lyyi + lyyj)
                         gx, gy = lxx * gx + lxy * gy, lxy * gx + lyy * gy
                     else:
                         gx *= lxx
-                dvx = vxi - v[j, 0]
-                dvy = vyi - v[j, 1] if two_d else 0.0
+                vxj, vyj, vzj = vector(v, j, dim)
+                dvx = vxi - vxj
+                dvy = vyi - vyj
                 vdotx = dvx * dx + dvy * dy
+                dvz = 0.0
+                if three_d:
+                    dvz = vzi - vzj
+                    vdotx += dvz * dz
                 pij = 0.0
                 if vdotx < 0.0:
                     mu = hij * vdotx / (r2 + eps * hij * hij)
@@ -144,8 +155,8 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
                     if damage is not None:
                         failed = damage[i] >= 1.0 or damage[j] >= 1.0
                     if cross or failed:
-                        tense = in_tension(criterion, i, j, dx / r, dy / r, vdotx, sig,
-                                           rho, p, two_d)
+                        tense = in_tension(criterion, i, j, dx / r, dy / r, dz / r, vdotx, sig,
+                                           rho, p, dim)
                         w = pair_weight(tense, gi, gj, weights, objects, failed)
                         if stress_only and (w < 0.0 or w > 1.0):
                             split = True
@@ -162,36 +173,62 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
                             elif w != 1.0:
                                 stats[o, gj, PARTIAL] += 1
                 if sig is not None:
-                    sxx = sxxi + sig[j, 0, 0]
-                    sxy = sxyi + (sig[j, 0, 1] if two_d else 0.0)
-                    syy = syyi + (sig[j, 1, 1] if two_d else 0.0)
+                    sxxj, sxyj, sxzj, syyj, syzj, szzj = symmetric(sig, j, dim)
+                    sxx = sxxi + sxxj
+                    sxy = sxyi + sxyj
+                    syy = syyi + syyj
+                    sxz = sxzi + sxzj
+                    syz = syzi + syzj
+                    szz = szzi + szzj
                 else:
                     rhoj = rho[j]
                     sxx = sxxi - p[j] / (rhoj * rhoj)
-                    sxy = 0.0
-                    syy = sxx
-                rxx = 0.0
-                rxy = 0.0
-                ryy = 0.0
+                    sxy = sxz = syz = 0.0
+                    syy = szz = sxx
+                rxx = rxy = rxz = ryy = ryz = rzz = 0.0
                 if R is not None:
                     f = kernel_wq(kernel, q, 1.0, dim) * iw_dp  # W_ij / W(dp), a function of q
                     fn = (f * f) * (f * f) if an == 4.0 else f ** an  # pow is slow
-                    rxx = fn * (rxxi + R[j, 0, 0])
-                    rxy = fn * (rxyi + R[j, 0, 1]) if two_d else 0.0
-                    ryy = fn * (ryyi + R[j, 1, 1]) if two_d else 0.0
-                    qrep += mk * (rxx * dvx * gx + rxy * (dvx * gy + dvy * gx)
-                                  + ryy * dvy * gy)
+                    rxxj, rxyj, rxzj, ryyj, ryzj, rzzj = symmetric(R, j, dim)
+                    rxx = fn * (rxxi + rxxj)
+                    rxy = fn * (rxyi + rxyj)
+                    ryy = fn * (ryyi + ryyj)
+                    work = rxx * dvx * gx + rxy * (dvx * gy + dvy * gx) + ryy * dvy * gy
+                    if three_d:
+                        rxz = fn * (rxzi + rxzj)
+                        ryz = fn * (ryzi + ryzj)
+                        rzz = fn * (rzzi + rzzj)
+                        work += (rxz * (dvx * gz + dvz * gx) + ryz * (dvy * gz + dvz * gy)
+                                 + rzz * dvz * gz)
+                    qrep += mk * work
                 if split:
-                    ax += mj * (sxx * gx + sxy * gy) + mk * ((rxx - pij) * gx + rxy * gy)
-                    ay += mj * (sxy * gx + syy * gy) + mk * (rxy * gx + (ryy - pij) * gy)
+                    fx = mj * (sxx * gx + sxy * gy) + mk * ((rxx - pij) * gx + rxy * gy)
+                    fy = mj * (sxy * gx + syy * gy) + mk * (rxy * gx + (ryy - pij) * gy)
+                    if three_d:
+                        fx += mj * sxz * gz + mk * rxz * gz
+                        fy += mj * syz * gz + mk * ryz * gz
+                        az += (mj * (sxz * gx + syz * gy + szz * gz)
+                               + mk * (rxz * gx + ryz * gy + (rzz - pij) * gz))
                 else:
                     if R is not None:
                         sxx += rxx
                         sxy += rxy
                         syy += ryy
-                    ax += mj * ((sxx - pij) * gx + sxy * gy)
-                    ay += mj * (sxy * gx + (syy - pij) * gy)
+                        if three_d:
+                            sxz += rxz
+                            syz += ryz
+                            szz += rzz
+                    fx = mj * ((sxx - pij) * gx + sxy * gy)
+                    fy = mj * (sxy * gx + (syy - pij) * gy)
+                    if three_d:
+                        fx += mj * sxz * gz
+                        fy += mj * syz * gz
+                        az += mj * (sxz * gx + syz * gy + (szz - pij) * gz)
+                ax += fx
+                ay += fy
                 vg = dvx * gx + dvy * gy
+                if three_d:
+                    vg += dvz * gz
                 qvisc += mk * pij * vg
                 vj = mk / rho[j]
                 if sig is not None or grad is not None:
@@ -203,31 +240,56 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
                     gxy -= vj * dvx * gy
                     gyx -= vj * dvy * gx
                     gyy -= vj * dvy * gy
+                    if three_d:
+                        txz += mj * dvx * gz
+                        tyz += mj * dvy * gz
+                        tzx += mj * dvz * gx
+                        tzy += mj * dvz * gy
+                        tzz += mj * dvz * gz
+                        gxz -= vj * dvx * gz
+                        gyz -= vj * dvy * gz
+                        gzx -= vj * dvz * gx
+                        gzy -= vj * dvz * gy
+                        gzz -= vj * dvz * gz
                 else:  # a fluid needs only the traces, held in txx and gxx
                     txx += mj * vg
                     gxx -= vj * vg
         dv[o, 0] = ax
         if two_d:
             dv[o, 1] = ay
+        if three_d:
+            dv[o, 2] = az
         if sig is not None or grad is not None:
-            de[o] = -(sxxi * txx + sxyi * (txy + tyx) + syyi * tyy) + 0.5 * (qvisc - qrep)
+            work = sxxi * txx + sxyi * (txy + tyx) + syyi * tyy
+            if three_d:
+                work += sxzi * (txz + tzx) + syzi * (tyz + tzy) + szzi * tzz
+            de[o] = -work + 0.5 * (qvisc - qrep)
         else:  # sigma = -P I: the work is -(P/rho^2) times the trace
             de[o] = -sxxi * txx + 0.5 * (qvisc - qrep)
         if continuity:
-            drho[o] = -rhoi * (gxx + gyy)
+            div = gxx + gyy
+            if three_d:
+                div += gzz
+            drho[o] = -rhoi * div
         if grad is not None:
             grad[o, 0, 0] = gxx
             if two_d:
                 grad[o, 0, 1] = gxy
                 grad[o, 1, 0] = gyx
                 grad[o, 1, 1] = gyy
+            if three_d:
+                grad[o, 0, 2] = gxz
+                grad[o, 1, 2] = gyz
+                grad[o, 2, 0] = gzx
+                grad[o, 2, 1] = gzy
+                grad[o, 2, 2] = gzz
         nn[o] = count
         mumax[o] = mmax
 
 
 @njit(cache=True, parallel=True)
-def kernel_sum(x, v, m, h, rho, p, sig, group, damage, kernel, lo, size, ncx, ncy, start,
-               order, hnear, coupling, rho_sum, nn):
+def kernel_sum(x, v, m, h, rho, p, sig, group, damage, kernel, lo, size, nc, start, order,
+               hnear, coupling, rho_sum, nn):
     """``rho_sum_i = sum_j w_ij m_j W_ij`` (self term included; density method ``sum_mW``)
     and the neighbour count ``nn_i`` (``j != i`` within the pair support ``2 h_ij``).
     ``sig``, ``group``, ``damage`` and ``coupling`` are as in ``pair_rates``.
@@ -235,29 +297,32 @@ def kernel_sum(x, v, m, h, rho, p, sig, group, damage, kernel, lo, size, ncx, nc
     The tension test of ``w_ij`` reads ``rho``, ``p`` and ``sig`` of the last evaluation
     (the density must be known before the pressure), so ``rho_sum`` must be another array.
     """
-    n, dim = x.shape
-    two_d = dim > 1
+    n = x.shape[0]
+    dim = len(nc)  # compile-time, as in pair_rates
     weights, objects, criterion = coupling.weights, coupling.objects, coupling.criterion
     for i in prange(n):
         ui = np.uint64(i)
         gi = group[i] if group is not None else -1
-        xi = x[i, 0]
-        yi = x[i, 1] if two_d else 0.0
+        xi, yi, zi = vector(x, i, dim)
         hi = h[i]
         acc = m[i] * kernel_w(kernel, 0.0, hi, dim)
         count = 0
-        reach = search_radius(xi, yi, hi, lo, size, ncx, ncy, hnear)
-        ky0, ky1 = row_span(yi, reach, lo, size, ncy)
-        for ky in range(ky0, ky1 + 1):
-            kx0, kx1 = col_span(ky, xi, yi, reach, lo, size, ncx, ncy)
-            row = ky * ncx  # a row's cells are contiguous in cell order
-            for k in range(start[row + kx0], start[row + kx1 + 1]):
+        reach = search_radius(xi, yi, zi, hi, lo, size, nc, hnear)
+        block = rows_around(yi, zi, reach, lo, size, nc)
+        for row in range(block[2]):
+            first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
+            for k in range(first, end):
                 j = np.uint64(order[k])  # unsigned: no wraparound on the loads (pair_rates)
                 if j == ui:
                     continue
-                dx = xi - x[j, 0]
-                dy = yi - x[j, 1] if two_d else 0.0
+                xj, yj, zj = vector(x, j, dim)
+                dx = xi - xj
+                dy = yi - yj
                 r2 = dx * dx + dy * dy
+                dz = 0.0
+                if dim > 2:
+                    dz = zi - zj
+                    r2 += dz * dz
                 hij = 0.5 * (hi + h[j])
                 rs = SUPPORT * hij
                 if r2 < rs * rs:
@@ -270,11 +335,13 @@ def kernel_sum(x, v, m, h, rho, p, sig, group, damage, kernel, lo, size, ncx, nc
                         if damage is not None:
                             failed = damage[i] >= 1.0 or damage[j] >= 1.0
                         if cross or failed:
-                            vdotx = (v[i, 0] - v[j, 0]) * dx
-                            if two_d:
-                                vdotx += (v[i, 1] - v[j, 1]) * dy
-                            tense = in_tension(criterion, i, j, dx / r, dy / r, vdotx, sig,
-                                               rho, p, two_d)
+                            vxi, vyi, vzi = vector(v, i, dim)
+                            vxj, vyj, vzj = vector(v, j, dim)
+                            vdotx = (vxi - vxj) * dx + (vyi - vyj) * dy
+                            if dim > 2:
+                                vdotx += (vzi - vzj) * dz
+                            tense = in_tension(criterion, i, j, dx / r, dy / r, dz / r, vdotx,
+                                               sig, rho, p, dim)
                             w = pair_weight(tense, gi, gj, weights, objects, failed)
                             mj *= clipped(w) if coupling.stress_only else w
                     acc += mj * kernel_w(kernel, r, hij, dim)

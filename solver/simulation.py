@@ -168,8 +168,10 @@ def _scan(x, v, rho, e, h, csq, mat, table, mumax, dv, alpha, beta, cfl, cf):
 
 @njit(cache=True, inline="always")
 def _root(x, dim):
-    """``x ** (1 / dim)`` for dim 1 or 2 (a square root is several times faster than a power)."""
-    return x if dim == 1 else np.sqrt(x)
+    """``x ** (1 / dim)`` (a square or cube root is several times faster than a power)."""
+    if dim == 1:
+        return x
+    return np.sqrt(x) if dim == 2 else np.cbrt(x)
 
 
 @njit(cache=True, parallel=True)
@@ -244,7 +246,7 @@ class Simulation:
         """``pair_rates`` on cell-ordered copies of its inputs (``ordering.py``); it writes
         the rates straight into the state's arrays."""
         n = len(self.state.m)
-        order = cells[5]
+        order = cells[4]
         view = {}
         for name in self._PAIR_INPUTS:
             a = self._array(name)

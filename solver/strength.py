@@ -1,8 +1,9 @@
 """Elastic-perfectly-plastic strength (docs/model.md section 4).
 
-The deviatoric stress ``S`` is stored as its in-plane (dim x dim) block. The
-out-of-plane parts follow from tracelessness: plane strain in 2D has
-``S_zz = -(S_xx + S_yy)``; uniaxial strain in 1D has ``S_yy = S_zz = -S_xx / 2``.
+The deviatoric stress ``S`` is stored as its (dim x dim) block: the whole symmetric
+tensor in 3D. In 1D and 2D the out-of-plane parts follow from tracelessness: plane
+strain in 2D has ``S_zz = -(S_xx + S_yy)``; uniaxial strain in 1D has
+``S_yy = S_zz = -S_xx / 2``.
 """
 
 import numpy as np
@@ -17,6 +18,12 @@ def j2_of(s, dim):
     if dim == 1:
         sxx = s[0, 0]
         return 0.75 * sxx * sxx
+    if dim == 3:
+        total = 0.0
+        for a in range(3):
+            for b in range(3):
+                total += s[a, b] * s[a, b]
+        return 0.5 * total
     sxx = s[0, 0]
     syy = s[1, 1]
     sxy = s[0, 1]
@@ -29,7 +36,8 @@ def stress_rate(S, grad, mat, table, damage, dS):
     """Jaumann rate ``dS/dt = 2G (edot - tr(edot)/3 I) + Omega S - S Omega``.
 
     ``edot`` and ``Omega`` are the symmetric and antisymmetric parts of the velocity
-    gradient ``grad``. The trace is the full 3D trace (``edot_zz = 0``). A failed particle
+    gradient ``grad``. The trace is the full 3D trace (``edot_zz = 0`` in 1D and 2D). A
+    failed particle
     (``damage`` >= 1, when it has a row per particle) carries no deviator: ``dS = 0``.
     """
     n, dim = S.shape[0], S.shape[1]
@@ -41,6 +49,9 @@ def stress_rate(S, grad, mat, table, damage, dS):
         g2 = 2.0 * table[mat[i], SHEAR]
         if dim == 1:
             dS[i, 0, 0] = g2 * (2.0 / 3.0) * grad[i, 0, 0]
+            continue
+        if dim == 3:
+            _jaumann_3d(S[i], grad[i], g2, dS[i])
             continue
         exx = grad[i, 0, 0]
         eyy = grad[i, 1, 1]
@@ -58,6 +69,22 @@ def stress_rate(S, grad, mat, table, damage, dS):
         dS[i, 1, 1] = g2 * (eyy - third) + ryy
         dS[i, 0, 1] = g2 * exy + rxy
         dS[i, 1, 0] = dS[i, 0, 1]
+
+
+@njit(cache=True, inline="always")
+def _jaumann_3d(s, g, g2, out):
+    """The 3D Jaumann rate of one particle's deviator ``s`` from its velocity gradient
+    ``g``: ``Omega^ab = (g^ab - g^ba) / 2``; the upper triangle is computed and mirrored,
+    so that ``out`` is symmetric to the last bit."""
+    third = (g[0, 0] + g[1, 1] + g[2, 2]) / 3.0
+    for a in range(3):
+        for b in range(a, 3):
+            rot = 0.0
+            for k in range(3):
+                rot += 0.5 * ((g[a, k] - g[k, a]) * s[k, b] - s[a, k] * (g[k, b] - g[b, k]))
+            e = 0.5 * (g[a, b] + g[b, a]) - (third if a == b else 0.0)
+            out[a, b] = g2 * e + rot
+            out[b, a] = out[a, b]
 
 
 @njit(cache=True, parallel=True)

@@ -305,16 +305,50 @@ def plot(
     color: str = typer.Option("region", "--color", help="region, group, or a dumped variable."),
     time_: list[float] = typer.Option(None, "--time", help="Snapshot time to draw (repeatable)."),
     history: list[str] = typer.Option(None, "--history", help="History variable (repeatable)."),
+    slice_: str = typer.Option(None, "--slice", metavar="AXIS=OFFSET",
+                               help="3D: draw the particles in a slab about the plane AXIS = "
+                               "OFFSET (axis x, y or z; offset in the result's length unit), "
+                               "e.g. z=0 (the default view)."),
+    thickness: float = typer.Option(None, "--thickness",
+                                    help="3D: slab thickness of --slice (default 1.5 lattice "
+                                    "spacings)."),
+    projection: str = typer.Option(None, "--projection", metavar="AXIS",
+                                   help="3D: draw every particle projected along AXIS (x, y or "
+                                   "z), the nearest to the viewer on top; not with --slice."),
     out_dir: Path = typer.Option(None, "-o", "--output-dir", help="Where to write the PNGs."),
 ):
-    """Draw a run's snapshots (coloured by region, group or a variable) and its history."""
-    from .plotting import plot_result  # matplotlib only when plotting
+    """Draw a run's snapshots (coloured by region, group or a variable) and its history; a
+    3D run as a slice (default: through z = 0) or, with --projection, a projection, each
+    panel's title saying which, and a view asked for explicitly named in the figure's
+    file name (RESULT_snapshots_COLOR_slice_x0.1.png, ..._projection_z.png)."""
+    from .plotting import parse_slice, plot_result  # matplotlib only when plotting
 
+    slice_at = None
+    if slice_ is not None:
+        try:
+            slice_at = parse_slice(slice_)
+        except ValueError as exc:
+            _error(f"--slice: {exc}")
+            raise typer.Exit(EXIT_SPEC)
+    if projection is not None and projection.strip().lower() not in ("x", "y", "z"):
+        _error(f"--projection: axis {projection!r} is not one of x, y, z")
+        raise typer.Exit(EXIT_SPEC)
+    if slice_at is not None and projection is not None:
+        _error("--slice and --projection exclude each other: give one")
+        raise typer.Exit(EXIT_SPEC)
+    if thickness is not None and projection is not None:
+        _error("--thickness is the slab of a --slice; a --projection takes none")
+        raise typer.Exit(EXIT_SPEC)
+    if thickness is not None and not (0 < thickness < float("inf")):  # nan fails too
+        _error(f"--thickness: must be a positive length, got {thickness}")
+        raise typer.Exit(EXIT_SPEC)
     if not result.exists():
         _error(f"{result}: file not found")
         raise typer.Exit(EXIT_SPEC)
     try:
-        paths = plot_result(result, out_dir=out_dir, color=color, times=time_, history=history)
+        paths = plot_result(result, out_dir=out_dir, color=color, times=time_, history=history,
+                            slice_at=slice_at, thickness=thickness,
+                            projection=projection.strip().lower() if projection else None)
     except (OSError, ValueError) as exc:  # not a netCDF file, or not a result's
         _error(f"{result}: {_first_line(exc)}")
         raise typer.Exit(EXIT_SPEC)

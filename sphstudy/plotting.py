@@ -4,7 +4,9 @@ Everything draws on :class:`matplotlib.figure.Figure` objects built directly (Ag
 canvas), never through ``pyplot``, so no global figure state survives a call.
 
 * :func:`plot_snapshots` -- one panel per snapshot time, particles as filled discs sized
-  to the particle lattice, coloured by ``region``, ``group`` or a dumped variable.
+  to the particle lattice, coloured by ``region``, ``group`` or a dumped variable; a 3D
+  result as a slice (a slab about an axis-aligned plane, default z = 0) or a projection
+  along an axis.
 * :func:`plot_history` -- history variables against time.
 * :func:`plot_result` -- open a result file and write both figures beside it (or into a
   folder); this is what ``sphstudy plot`` calls.
@@ -30,7 +32,7 @@ from matplotlib.lines import Line2D
 from .io.atomic import write_with
 from .io.export import per_particle_variables
 
-__all__ = ["plot_history", "plot_result", "plot_snapshots"]
+__all__ = ["parse_slice", "plot_history", "plot_result", "plot_snapshots", "view_suffix"]
 
 #: Default history curves.
 DEFAULT_HISTORY = ("kinetic_energy", "internal_energy", "total_energy")
@@ -233,30 +235,138 @@ def _component_values(snaps: xr.Dataset, name: str, component: Any) -> tuple[xr.
 
 # --------------------------------------------------------------------------- snapshots
 
+#: The three axes of a 3D result, in order; a view along one shows the other two in this order.
+AXES_3D = ("x", "y", "z")
+#: Default slab thickness of a 3D slice, in lattice spacings. A whole number would put the
+#: slab's faces on lattice layers when the plane passes midway between two (z = 0 in the
+#: scenes, whose lattice points sit at (k + 1/2) spacings), where the smallest outward
+#: motion takes both layers out of the slice; 1.5 spacings show one layer when the plane
+#: passes through a layer, the two coinciding layers either side when it falls midway,
+#: and leave a quarter spacing between each face and the nearest layer.
+SLICE_SPACINGS = 1.5
+#: The default view of a 3D result: a slice through the plane z = 0.
+DEFAULT_SLICE = ("z", 0.0)
+
+
+def parse_slice(text: str) -> tuple[str, float]:
+    """``"z=0"`` -> ``("z", 0.0)``: an axis-aligned plane as AXIS=OFFSET (axis x, y or z;
+    offset a finite number in the result's length unit). A ValueError says what is wrong."""
+    axis, sep, value = str(text).partition("=")
+    axis, value = axis.strip().lower(), value.strip()
+    if not sep or not axis or not value:
+        raise ValueError(f"expected AXIS=OFFSET such as z=0, got {text!r}")
+    if axis not in AXES_3D:
+        raise ValueError(f"axis {axis!r} is not one of {', '.join(AXES_3D)} (in {text!r})")
+    try:
+        offset = float(value)
+    except ValueError:
+        raise ValueError(f"offset {value!r} is not a number (in {text!r})") from None
+    if not math.isfinite(offset):
+        raise ValueError(f"offset {value!r} is not a finite number (in {text!r})")
+    return axis, offset
+
+
+def _view_axis(axis: Any, what: str) -> str:
+    name = str(axis).strip().lower()
+    if name not in AXES_3D:
+        raise ValueError(f"{what} axis {axis!r} is not one of {', '.join(AXES_3D)}")
+    return name
+
+
+def _check_view(ndim: int, slice_at: Any, thickness: float | None,
+                projection: str | None) -> tuple[str, tuple[str, float] | None, str | None]:
+    """("flat" | "slice" | "projection", (axis, offset) of a slice, axis of a projection)."""
+    asked = slice_at is not None or projection is not None or thickness is not None
+    if ndim != 3:
+        if asked:
+            raise ValueError(f"a slice or projection needs a 3D result; this result is {ndim}D")
+        return "flat", None, None
+    if slice_at is not None and projection is not None:
+        raise ValueError("give a slice or a projection, not both")
+    if thickness is not None:
+        if projection is not None:
+            raise ValueError("a thickness applies to a slice, not to a projection")
+        if not (isinstance(thickness, (int, float, np.number)) and math.isfinite(thickness)
+                and thickness > 0):
+            raise ValueError(f"the slice thickness must be a positive number, got {thickness!r}")
+    if projection is not None:
+        return "projection", None, _view_axis(projection, "projection")
+    if slice_at is None:
+        return "slice", DEFAULT_SLICE, None
+    if isinstance(slice_at, str):
+        return "slice", parse_slice(slice_at), None
+    try:
+        axis, offset = slice_at
+        offset = float(offset)
+    except (TypeError, ValueError):
+        raise ValueError(f"a slice is (axis, offset) or 'AXIS=OFFSET', got {slice_at!r}") from None
+    if not math.isfinite(offset):
+        raise ValueError(f"the slice offset must be finite, got {offset!r}")
+    return "slice", (_view_axis(axis, "slice"), offset), None
+
+
+def _length(value: float, units: str) -> str:
+    text = f"{value:.3g}"
+    return f"{text} {units}" if units else text
+
+
+def view_suffix(slice_at: Any = None, projection: str | None = None) -> str:
+    """The file-name part that names an explicitly asked 3D view: ``_slice_z0``,
+    ``_slice_x-0.15``, ``_projection_z``; ``""`` for the default view."""
+    if projection is not None:
+        return f"_projection_{_view_axis(projection, 'projection')}"
+    if slice_at is None:
+        return ""
+    axis, offset = parse_slice(slice_at) if isinstance(slice_at, str) else slice_at
+    return f"_slice_{_view_axis(axis, 'slice')}{float(offset):g}"
+
 
 def plot_snapshots(tree: Any, color: str = "region", times: Sequence[float] | float | None = None,
                    component: str | int | None = None,
-                   ax_limits: Sequence[Sequence[float]] | None = None) -> Figure:
+                   ax_limits: Sequence[Sequence[float]] | None = None, *,
+                   slice_at: tuple[str, float] | str | None = None, thickness: float | None = None,
+                   projection: str | None = None) -> Figure:
     """Particle positions at chosen snapshot times, one panel each.
 
     `tree` is an opened result (``xarray.open_datatree``) or a path to one. `color` is
     ``"region"``, ``"group"`` (categorical colours named from ``flag_meanings``; group -1
     is "no group", grey) or a dumped per-particle variable (continuous colormap, one shared
-    colour scale and colorbar; a diverging map when the values change sign). A vector or
-    tensor variable is shown by one `component` (a coordinate label such as ``"x"`` or
-    ``"xy"``, or an index; default the first). `times` are simulated times (the nearest
-    snapshot is drawn); default all snapshots, at most six spread evenly. `ax_limits` is
-    ``((xmin, xmax), (ymin, ymax))`` in position units; default the extent of the drawn
-    particles, shared by all panels. 3D runs are drawn projected on the x-y plane; 1D runs
-    as the variable against x.
+    colour scale and colorbar over the drawn particles; a diverging map when the values
+    change sign). A vector or tensor variable is shown by one `component` (a coordinate
+    label such as ``"x"`` or ``"xy"`` -- in 3D ``stressd`` has xx yy zz xy yz xz -- or an
+    index; default the first). `times` are simulated times (the nearest snapshot is
+    drawn); default all snapshots, at most six spread evenly. `ax_limits` is
+    ``((hmin, hmax), (vmin, vmax))`` in position units for the panel's horizontal and
+    vertical axes; default the extent of the drawn particles, shared by all panels.
+
+    1D runs are drawn as the variable against x, 2D runs in the x-y plane. A 3D run is
+    drawn as one of two views onto the plane of the two other axes, in x, y, z order
+    (along x: y right, z up; along y: x, z; along z: x, y):
+
+    * a slice (`slice_at`, the default): the particles within a slab of `thickness`
+      about the axis-aligned plane ``(axis, offset)`` (or ``"axis=offset"``), chosen
+      afresh at each time. Default plane z = 0, default thickness
+      :data:`SLICE_SPACINGS` lattice spacings (the root attribute ``spacing``, else the
+      median nearest-neighbour distance);
+    * a projection along the axis `projection`: every particle.
+
+    Both are seen from the side that gives a right-handed view (+x, -y, +z), the
+    particles nearest the viewer drawn on top. Each panel's title names the view
+    (``slice z = 0 ± 0.025 cm``, ``projection along z, seen from +z``). A slice or
+    projection of a 1D or 2D result, both at once, or a thickness with a projection
+    raise a ValueError, as does a slice that holds no particle at any drawn time.
     """
     if isinstance(tree, (str, Path)):
         with xr.open_datatree(tree) as opened:
-            return plot_snapshots(opened, color, times, component, ax_limits)
+            return plot_snapshots(opened, color, times, component, ax_limits, slice_at=slice_at,
+                                  thickness=thickness, projection=projection)
 
     snaps = _group(tree, "snapshots")
     if "position" not in snaps or snaps.sizes.get("time", 0) == 0:
         raise ValueError("the result holds no snapshots")
+    position = snaps["position"]
+    ndim = position.sizes.get("axis", 1) if "axis" in position.dims else 1
+    view, plane, along = _check_view(ndim, slice_at, thickness, projection)
     categorical = color in _CATEGORICAL
     if not categorical and color not in per_particle_variables(snaps):
         available = ", ".join(["region", "group", *[v for v in per_particle_variables(snaps)
@@ -272,27 +382,63 @@ def plot_snapshots(tree: Any, color: str = "region", times: Sequence[float] | fl
     snap_times = np.asarray(time.values, dtype=float)
     picked = _pick_times(snap_times, times)
 
-    position = snaps["position"]
     pos = np.asarray(position.isel(time=picked).values, dtype=float)  # (panel, particle, axis)
-    ndim = pos.shape[-1] if pos.ndim == 3 else 1
     if pos.ndim == 2:
         pos = pos[..., None]
     axis_names = ([str(a) for a in snaps["axis"].values] if "axis" in snaps.coords
                   else ["x", "y", "z"][:ndim])
     pos_units = _units_text(position)
+    spacing = _spacing(tree, pos[0])
+
+    # What each panel draws: horizontal and vertical axis, and the particles in drawing order.
+    view_text = ""
+    if view == "flat":
+        h, v = 0, (1 if ndim >= 2 else None)
+        drawn = [np.flatnonzero(np.all(np.isfinite(p), axis=1)) for p in pos]
+    else:
+        names = [a.lower() for a in axis_names]
+        normal_name = plane[0] if view == "slice" else along
+        if normal_name not in names:
+            raise ValueError(f"the result has no axis {normal_name!r}; its axes: {', '.join(axis_names)}")
+        normal = names.index(normal_name)
+        h, v = [i for i in range(3) if i != normal]
+        sign = -1.0 if normal == 1 else 1.0  # right-handed view: seen from +x, -y, +z
+        seen = f"seen from {'-' if sign < 0 else '+'}{axis_names[normal]}"
+        if view == "slice":
+            offset = plane[1]
+            half = 0.5 * (float(thickness) if thickness is not None else SLICE_SPACINGS * spacing)
+            view_text = (f"slice {axis_names[normal]} = {_length(offset, '')} ± "
+                         f"{_length(half, pos_units)}")
+        else:
+            view_text = f"projection along {axis_names[normal]}, {seen}"
+        drawn = []
+        for p in pos:
+            keep = np.all(np.isfinite(p), axis=1)
+            if view == "slice":
+                keep &= np.abs(p[:, normal] - offset) <= half
+            index = np.flatnonzero(keep)
+            drawn.append(index[np.argsort(sign * p[index, normal], kind="stable")])  # far first
+        if not any(len(d) for d in drawn):
+            finite = pos[..., normal][np.isfinite(pos[..., normal])]
+            span = (f"; the particles span {axis_names[normal]} = {_length(finite.min(), '')} "
+                    f"to {_length(finite.max(), pos_units)}") if finite.size else ""
+            raise ValueError(f"no particle lies within the {view_text} at the drawn times{span}")
+    every = np.unique(np.concatenate(drawn)) if drawn else np.zeros(0, dtype=int)
 
     # Colour data.
     if categorical:
         cat_var = snaps[color]
-        cats = _categories(cat_var)
         codes = np.asarray(cat_var.values)
-        lookup = {v: c for v, _, c in cats}
-        cat_colours = np.array([lookup.get(int(v), NO_GROUP_COLOUR) for v in codes], dtype=object)
+        shown_codes = {int(c) for c in np.unique(codes[every])} if codes.ndim == 1 else None
+        cats = [c for c in _categories(cat_var) if shown_codes is None or c[0] in shown_codes]
+        lookup = {v_: c for v_, _, c in cats}
+        cat_colours = np.array([lookup.get(int(v_), NO_GROUP_COLOUR) for v_ in codes], dtype=object)
         values = None
     else:
         field, comp_label = _component_values(snaps, color, component)
         values = np.asarray(field.isel(time=picked).values, dtype=float)  # (panel, particle)
-        finite = values[np.isfinite(values)]
+        shown_values = np.concatenate([values[k][d] for k, d in enumerate(drawn)])
+        finite = shown_values[np.isfinite(shown_values)]
         vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
         if vmin < 0 < vmax:
             cmap = colormaps["coolwarm"]  # grey at zero: visible on white
@@ -311,38 +457,40 @@ def plot_snapshots(tree: Any, color: str = "region", times: Sequence[float] | fl
         cbar_label = axis_label(shown, color, 48)
 
     # Extent and layout.
-    spacing = _spacing(tree, pos[0])
-    xy = pos[..., :2] if ndim >= 2 else pos[..., :1]
+    two = v is not None
     if ax_limits is not None:
-        (x0, x1), (y0, y1) = ax_limits if ndim >= 2 else (ax_limits[0], (0.0, 1.0))
+        (x0, x1), (y0, y1) = ax_limits if two else (ax_limits[0], (0.0, 1.0))
     else:
-        finite_xy = xy[np.all(np.isfinite(xy), axis=-1)]
-        lo, hi = finite_xy.min(axis=0), finite_xy.max(axis=0)
+        cols_hv = [h, v] if two else [h]
+        shown_pos = np.concatenate([pos[k][d][:, cols_hv] for k, d in enumerate(drawn)])
+        lo, hi = shown_pos.min(axis=0), shown_pos.max(axis=0)
         pad = 1.5 * spacing
         x0, x1 = lo[0] - pad, hi[0] + pad
-        y0, y1 = (lo[1] - pad, hi[1] + pad) if ndim >= 2 else (0.0, 1.0)
+        y0, y1 = (lo[1] - pad, hi[1] + pad) if two else (0.0, 1.0)
     n = len(picked)
-    aspect = (x1 - x0) / (y1 - y0) if ndim >= 2 and y1 > y0 else 1.6
-    rows, cols = _grid(n, aspect) if ndim >= 2 else (n, 1)
-    panel_h = min(5.5, 11.0 / rows) if ndim >= 2 else 1.8
-    panel_w = min(max((panel_h - 0.7) * aspect + 0.35, 1.6), 15.0 / cols) if ndim >= 2 else 9.0
-    if ndim >= 2:
+    aspect = (x1 - x0) / (y1 - y0) if two and y1 > y0 else 1.6
+    rows, cols = _grid(n, aspect) if two else (n, 1)
+    panel_h = min(5.5, 11.0 / rows) if two else 1.8
+    panel_w = min(max((panel_h - 0.7) * aspect + 0.35, 1.6), 15.0 / cols) if two else 9.0
+    if two:
         panel_h = min(panel_h, (panel_w - 0.35) / aspect + 0.7)
+    if view_text:
+        panel_h += 0.25  # the second title line
     extra_w = 1.6 if (categorical or values is not None) else 0.3
     fig = new_figure(figsize=(cols * panel_w + extra_w + 0.8, rows * panel_h + 1.0), dpi=150)
-    axes = fig.subplots(rows, cols, squeeze=False, sharex=True, sharey=ndim >= 2)
+    axes = fig.subplots(rows, cols, squeeze=False, sharex=True, sharey=two)
     for ax in axes.flat[n:]:
         ax.set_visible(False)
+
+    def label(i: int) -> str:
+        return f"{axis_names[i]} ({pos_units})" if pos_units else axis_names[i]
 
     diameter = DISC_SCALE * spacing
     mappable = None
     for k, (ax, index) in enumerate(zip(axes.flat, picked)):
-        p = pos[k]
-        ok = np.all(np.isfinite(p), axis=1)
-        order = np.argsort(p[:, 2]) if ndim == 3 else np.arange(len(p))
-        order = order[ok[order]]
-        if ndim >= 2:
-            offsets = p[order][:, :2]
+        p, order = pos[k], drawn[k]
+        if two:
+            offsets = p[order][:, [h, v]]
             coll = EllipseCollection(np.full(len(order), diameter), np.full(len(order), diameter),
                                      np.zeros(len(order)), units="xy", offsets=offsets,
                                      offset_transform=ax.transData, linewidths=0)
@@ -368,16 +516,17 @@ def plot_snapshots(tree: Any, color: str = "region", times: Sequence[float] | fl
                 ax.set_ylabel(textwrap.fill(cbar_label, 30), fontsize="small")
             ax.set_xlim(x0, x1)
             ax.grid(True, alpha=0.3)
-        ax.set_title(_time_label(float(snap_times[index]), time_units), fontsize="medium")
+        title = _time_label(float(snap_times[index]), time_units)
+        ax.set_title(f"{title}\n{view_text}" if view_text else title, fontsize="medium")
         ax.tick_params(labelsize="small")
-        if ndim >= 2:
+        if two:
             if k % cols == 0:
-                ax.set_ylabel(f"{axis_names[1]} ({pos_units})" if pos_units else axis_names[1])
+                ax.set_ylabel(label(v))
             if k // cols == rows - 1 or k + cols >= n:
-                ax.set_xlabel(f"{axis_names[0]} ({pos_units})" if pos_units else axis_names[0])
+                ax.set_xlabel(label(h))
                 ax.xaxis.set_tick_params(labelbottom=True)
         elif k == n - 1:
-            ax.set_xlabel(f"{axis_names[0]} ({pos_units})" if pos_units else axis_names[0])
+            ax.set_xlabel(label(h))
 
     visible = [ax for ax in axes.flat[:n]]
     if categorical:
@@ -497,33 +646,40 @@ def plot_history(tree: Any, variables: Sequence[str] | str = DEFAULT_HISTORY) ->
 
 def plot_result(path: str | Path, out_dir: str | Path | None = None, color: str = "region",
                 times: Sequence[float] | None = None, history: Sequence[str] | None = None,
-                fmt: str = "png") -> list[Path]:
+                fmt: str = "png", *, slice_at: tuple[str, float] | str | None = None,
+                thickness: float | None = None, projection: str | None = None) -> list[Path]:
     """Write the figures of result file `path`; return their paths.
 
-    ``<stem>_snapshots_<color>.<fmt>`` (see :func:`plot_snapshots`; skipped when the file
-    holds no snapshots) and ``<stem>_history.<fmt>`` (the `history` variables, default
-    kinetic, internal and total energy; skipped when the file holds no history) go into
-    `out_dir` (created if needed; default the file's folder). Existing figures of those
-    names are overwritten. Matches ``sphstudy plot RESULT.nc [--color VAR] [--time T ...]
-    [--history VAR ...] [-o DIR]``; an empty `times` or `history` means the default.
+    ``<stem>_snapshots_<color><view>.<fmt>`` (see :func:`plot_snapshots`, which takes
+    `slice_at`, `thickness` and `projection` for a 3D result; `<view>` is empty for the
+    default view and names an asked one: ``_slice_x0.1``, ``_projection_z``, see
+    :func:`view_suffix`; skipped when the file holds no snapshots) and
+    ``<stem>_history.<fmt>`` (the `history` variables, default kinetic, internal and total
+    energy; skipped when the file holds no history) go into `out_dir` (created if
+    needed; default the file's folder). Both figures are drawn before either is written,
+    so a ValueError (an unknown variable, a slice of a 2D result) leaves nothing behind.
+    Existing figures of those names are overwritten. Matches ``sphstudy plot RESULT.nc
+    [--color VAR] [--time T ...] [--history VAR ...] [--slice AXIS=OFFSET [--thickness D]
+    | --projection AXIS] [-o DIR]``; an empty `times` or `history` means the default.
     """
     path = Path(path)
     out = Path(out_dir) if out_dir is not None else path.parent
-    out.mkdir(parents=True, exist_ok=True)
     fmt = fmt.lstrip(".")
-    written: list[Path] = []
+    figures: list[tuple[Path, Figure]] = []
     with xr.open_datatree(path) as tree:
         snaps = _group(tree, "snapshots")
         if "position" in snaps and snaps.sizes.get("time", 0) > 0:
-            fig = plot_snapshots(tree, color=color, times=list(times) if times else None)
-            target = out / f"{path.stem}_snapshots_{color}.{fmt}"
-            save_figure(fig, target)
-            written.append(target)
+            fig = plot_snapshots(tree, color=color, times=list(times) if times else None,
+                                 slice_at=slice_at, thickness=thickness, projection=projection)
+            name = f"{path.stem}_snapshots_{color}{view_suffix(slice_at, projection)}.{fmt}"
+            figures.append((out / name, fig))
+        elif slice_at is not None or projection is not None or thickness is not None:
+            raise ValueError("the result holds no snapshots to slice or project")
         hist = _group(tree, "history")
         names = list(history) if history else [v for v in DEFAULT_HISTORY if v in hist]
         if hist.sizes.get("time", 0) > 0 and names:
-            fig = plot_history(tree, names)
-            target = out / f"{path.stem}_history.{fmt}"
-            save_figure(fig, target)
-            written.append(target)
-    return written
+            figures.append((out / f"{path.stem}_history.{fmt}", plot_history(tree, names)))
+    out.mkdir(parents=True, exist_ok=True)
+    for target, fig in figures:
+        save_figure(fig, target)
+    return [target for target, _ in figures]

@@ -1,7 +1,7 @@
 """Fingerprints of every run in ``studies/``, for the results-unchanged test.
 
 Every run spec in ``studies/`` and every case of every study spec there runs for
-:data:`STEPS` steps (:data:`GROUPED_STEPS` with groups); its fingerprint is the final history record, the numeric summary
+:data:`STEPS` steps (:data:`GROUPED_STEPS` with groups in 1D and 2D); its fingerprint is the final history record, the numeric summary
 (classification measures, verification errors) and a sha256 of each snapshot and probe
 variable. ``python tests/regression_cases.py`` writes them to :data:`RECORD`; the test
 compares a fresh computation with the recorded file, exactly.
@@ -26,9 +26,10 @@ REPO = Path(__file__).resolve().parents[1]
 STUDIES = REPO / "studies"
 RECORD = Path(__file__).parent / "data" / "regression" / "fingerprints.json"
 STEPS = 30
-#: Steps of a scene with groups: far enough (about 20 us of the seed scene) that the
-#: plate has struck the cone and the interface has gone into tension, where the
-#: coupling acts.
+#: Steps of a 1D or 2D scene with groups: far enough (about 20 us of the seed scene)
+#: that the plate has struck the cone and the interface has gone into tension, where the
+#: coupling acts. A 3D scene runs STEPS (its 60000 particles would take an hour to get
+#: there on 2 cores; the 3D coupling is held by tests/test_disconnect.py).
 GROUPED_STEPS = 1200
 #: Summary attributes that depend on the machine, not on the physics.
 NOT_PHYSICS = {"wall_time", "particle_steps_per_second", "history", "command"}
@@ -54,7 +55,8 @@ def _digest(values):
 def fingerprint(data):
     """The fingerprint of one run-spec mapping run for STEPS steps."""
     data = json.loads(json.dumps(data))
-    data.setdefault("control", {})["max_steps"] = GROUPED_STEPS if data.get("groups") else STEPS
+    grouped = data.get("groups") and data["dimension"] < 3
+    data.setdefault("control", {})["max_steps"] = GROUPED_STEPS if grouped else STEPS
     tree = run(parse_spec(data))
     hist = tree["history"].to_dataset()
     out = {"history": {name: np.asarray(var.isel(time=-1).values).tolist()

@@ -12,7 +12,7 @@ import yaml
 
 import sphstudy
 from solver import forces, neighbours
-from solver.correction import EIGEN_FLOOR, _inverse_2x2, correction_matrices
+from solver.correction import EIGEN_FLOOR, _floored_inverse, _inverse_2x2, correction_matrices
 from solver.coupling import NO_COUPLING
 from solver.kernels import CUBIC_SPLINE
 from sphstudy.verify import exact
@@ -38,7 +38,7 @@ def _rates(x, v, sig, p, correct, rho=None):
     rho = np.ones(n) if rho is None else rho
     h = np.full(n, H_OVER_DX)
     cells = neighbours.build_cells(x, h)
-    order = cells[5]
+    order = cells[4]
     L = None
     if correct:
         L = np.empty((n, dim, dim))
@@ -58,13 +58,13 @@ def _rates(x, v, sig, p, correct, rho=None):
     return out, m, corrections
 
 
-@pytest.mark.parametrize("dim, n", [(1, 40), (2, 20)])
+@pytest.mark.parametrize("dim, n", [(1, 40), (2, 20), (3, 15)])
 def test_linear_velocity_gradient_is_exact_in_the_interior(dim, n):
     """A linear field v = A x: the corrected gradient is A to round-off wherever i and all
     its neighbours have full kernels; the uncorrected one misses by the kernel's moment
     deficit (1.2 % for the cubic spline at h = 1.5 spacings)."""
     x = _lattice(dim, n)
-    A = np.array([[0.3, -1.1], [0.7, 0.2]])[:dim, :dim]
+    A = np.array([[0.3, -1.1, 0.4], [0.7, 0.2, -0.5], [-0.6, 0.9, 0.1]])[:dim, :dim]
     v = x @ A.T
     p = np.zeros(len(x))
     interior = np.all((x >= 4 * H_OVER_DX) & (x <= n - 1 - 4 * H_OVER_DX), axis=1)
@@ -77,18 +77,19 @@ def test_linear_velocity_gradient_is_exact_in_the_interior(dim, n):
     assert errors[False] > 5e-3
 
 
-def test_pair_terms_stay_antisymmetric_on_a_disordered_set():
+@pytest.mark.parametrize("dim, side", [(2, 14), (3, 8)])
+def test_pair_terms_stay_antisymmetric_on_a_disordered_set(dim, side):
     """Disordered positions, random velocities, stresses and densities: with the
     correction total momentum and total energy rates vanish to round-off."""
     rng = np.random.default_rng(3)
-    x = _lattice(2, 14, jitter=0.3)
+    x = _lattice(dim, side, jitter=0.3)
     n = len(x)
-    v = rng.normal(0.0, 1.0, (n, 2))
+    v = rng.normal(0.0, 1.0, (n, dim))
     rho = rng.uniform(0.8, 1.2, n)
-    sig = rng.normal(0.0, 1.0, (n, 2, 2))
+    sig = rng.normal(0.0, 1.0, (n, dim, dim))
     sig = 0.5 * (sig + sig.transpose(0, 2, 1))
     out, m, L = _rates(x, v, sig, np.zeros(n), True, rho)
-    assert np.abs(L - np.eye(2)).max() > 0.05  # the correction really acts
+    assert np.abs(L - np.eye(dim)).max() > 0.05  # the correction really acts
     force = m[:, None] * out["dv"]
     assert np.abs(force.sum(axis=0)).max() <= 1e-13 * np.abs(force).sum()
     power = m * (np.einsum("ia,ia->i", v, out["dv"]) + out["de"])
@@ -109,6 +110,18 @@ def test_inverse_is_exact_above_the_floor_and_floored_below():
         np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9)
         if lam.min() >= EIGEN_FLOOR:
             np.testing.assert_allclose(got, np.linalg.inv(M), rtol=1e-12)
+
+
+def test_3d_inverse_is_exact_above_the_floor_and_floored_below():
+    rng = np.random.default_rng(6)
+    for _ in range(100):
+        rot, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        lam = rng.uniform(0.0, 2.0, 3) * rng.choice([1.0, 1e-9], 3)
+        M = rot @ np.diag(lam) @ rot.T
+        got = M.copy()
+        _floored_inverse(got)
+        expected = rot @ np.diag(1.0 / np.maximum(lam, EIGEN_FLOOR)) @ rot.T
+        np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9)
 
 
 def test_free_surface_correction_is_bounded():

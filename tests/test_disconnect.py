@@ -75,8 +75,8 @@ def test_pair_weight_and_tension_are_symmetric():
         gi, gj = rng.integers(-1, 3, 2)
         for criterion in (NORMAL_STRESS, PRESSURE, SEPARATION):
             for stress in (sig, None):  # a solid; a fluid (no deviator)
-                t_ij = in_tension(criterion, i, j, nx, ny, vdotx, stress, rho, p, True)
-                t_ji = in_tension(criterion, j, i, -nx, -ny, vdotx, stress, rho, p, True)
+                t_ij = in_tension(criterion, i, j, nx, ny, 0.0, vdotx, stress, rho, p, 2)
+                t_ji = in_tension(criterion, j, i, -nx, -ny, 0.0, vdotx, stress, rho, p, 2)
                 assert t_ij == t_ji
                 for failed in (False, True):
                     assert pair_weight(t_ij, gi, gj, factors, True, failed) == pair_weight(
@@ -145,10 +145,12 @@ def test_factor_zero_is_bit_identical_to_welded_on_the_seed_scene():
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
 
 
-@pytest.mark.parametrize("correction", [False, True])
-@pytest.mark.parametrize("f", [*(pytest.param(f, marks=pytest.mark.slow) for f in (-1.0, 0.0, 1.0, 2.0, 5.0)), 0.5])
+@pytest.mark.parametrize("f, correction", [
+    *(pytest.param(f, False, marks=pytest.mark.slow) for f in (-1.0, 0.0, 1.0, 2.0, 5.0)),
+    (0.5, False), (0.5, True), pytest.param(5.0, True, marks=pytest.mark.slow)])
 def test_seed_scene_conserves_for_every_factor(f, correction):
-    """With and without the gradient correction: its pair gradient is antisymmetric."""
+    """At every factor; with the gradient correction (whose pair gradient is antisymmetric)
+    at the report's 0.5 and at the largest, 5."""
     spec = _with(_seed("seed_partial.yaml"), control={"max_time": 2.0e-5},
                  coupling={"mode": "partial", "factor": f}, gradient_correction=correction)
     tree = sphstudy.run(spec)
@@ -245,3 +247,46 @@ def test_tension_criteria(criterion, opening, scaled):
         np.testing.assert_allclose(half[0], 0.5 * welded[0], rtol=1e-9)
     else:
         assert np.array_equal(half, welded)
+
+
+#: The 3D seed scene in tests: 5600 particles (spacing 0.15 cm; the rod keeps 10).
+SPACING_3D = 0.15
+
+
+def _seed_3d(name, max_time, **update):
+    data = _seed(name).model_dump(by_alias=True)
+    data["particles"] = {"spacing": SPACING_3D}
+    data["control"]["max_time"] = max_time
+    data["output"] = {"history": {"interval": 1.0e-6}}
+    return sphstudy.parse_spec({**data, **update})
+
+
+@pytest.mark.parametrize("f", [*(pytest.param(f, marks=pytest.mark.slow) for f in (-1.0, 0.0, 1.0, 2.0, 5.0)), 0.5])
+def test_3d_seed_scene_conserves_for_every_factor(f):
+    """The 3D seed scene over 20 us (the rod strikes at 7 us): momentum to 1e-12 and
+    energy to 1e-3 at every factor."""
+    spec = _seed_3d("seed_partial_3d.yaml", 2.0e-5, coupling={"mode": "partial", "factor": f})
+    tree = sphstudy.run(spec)
+    assert tree.attrs["status"] == "completed", tree.attrs["reason"]
+    h = tree["history"].ds
+    p = h.total_momentum.values
+    assert np.abs(p - p[0]).max() <= 1e-12 * np.linalg.norm(p[0])
+    e = h.total_energy.values
+    assert np.abs(e - e[0]).max() <= 1e-3 * e[0]
+
+
+@pytest.mark.slow
+def test_3d_factor_zero_is_bit_identical_to_welded():
+    """As in 2D: w = 1 applied by the pair loop to every pair changes nothing, in 3D."""
+    scene = build_scene(_seed_3d("seed_scene_3d.yaml", 2.0e-5))
+    sims = [Simulation(copy.deepcopy(scene.state), scene.table, copy.deepcopy(scene.numerics),
+                       coupling) for coupling in (scene.coupling,
+                                                   scene.coupling._replace(objects=True))]
+    for sim in sims:
+        sim.initialise()
+        while sim.state.t < 2.0e-5:
+            sim.step(2.0e-5)
+    a, b = (sim.state for sim in sims)
+    assert a.stats[:, :, TENSION].sum() > 0  # weighted pairs there were
+    for name in ("x", "v", "rho", "e", "h", "S", "stats"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)

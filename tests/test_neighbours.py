@@ -26,6 +26,9 @@ def brute_force(x, h):
         if dim > 1:
             dy = x[i, 1] - x[:, 1]
             r2 = dx * dx + dy * dy
+        if dim > 2:
+            dz = x[i, 2] - x[:, 2]
+            r2 = dx * dx + dy * dy + dz * dz
         rs = SUPPORT * 0.5 * (h[i] + h)
         inside = r2 < rs * rs
         inside[i] = False
@@ -44,22 +47,27 @@ def cell_counts(x, h):
 
 
 def _check_cells(x, cells, h):
-    lo, size, ncx, ncy, start, order, hnear = cells
+    lo, size, nc, start, order, hnear = cells
     n = len(x)
     assert size >= h.max()  # cells of side h_max or larger
     assert hnear.max() == h.max() and np.all(hnear >= 0.0)
-    assert ncx * ncy <= MAX_CELLS_PER_PARTICLE * n + 16
+    assert len(nc) == x.shape[1]  # one count per axis: the dimension, known when compiling
+    assert np.prod(nc) <= MAX_CELLS_PER_PARTICLE * n + 16
     assert start[0] == 0 and start[-1] == n and np.all(np.diff(start) >= 0)
     assert np.array_equal(np.sort(order), np.arange(n))  # every particle binned once
 
 
-@pytest.mark.parametrize("dim", [1, 2])
+#: Smoothing lengths of random sets on [-1, 2]^dim dense enough to have neighbours.
+H_RANGE = {1: (0.004, 0.03), 2: (0.05, 0.2), 3: (0.15, 0.45)}
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_random_particles(dim, seed):
     rng = np.random.default_rng(seed)
     n = 400
     x = rng.uniform(-1.0, 2.0, size=(n, dim))
-    h = rng.uniform(0.05, 0.2, n) if dim == 2 else rng.uniform(0.004, 0.03, n)
+    h = rng.uniform(*H_RANGE[dim], n)
     nn, cells = cell_counts(x, h)
     _check_cells(x, cells, h)
     expected = brute_force(x, h)
@@ -67,12 +75,13 @@ def test_random_particles(dim, seed):
     assert expected.max() > 3  # the sets are dense enough to test something
 
 
-@pytest.mark.parametrize("dim", [1, 2])
+@pytest.mark.parametrize("dim", [1, 2, 3])
 def test_far_particles_force_the_cell_cap(dim):
     rng = np.random.default_rng(42 + dim)
     n = 300
     x = rng.uniform(0.0, 1.0, size=(n, dim))
-    h = rng.uniform(0.02, 0.08, n) if dim == 2 else rng.uniform(0.002, 0.01, n)
+    h = {1: rng.uniform(0.002, 0.01, n), 2: rng.uniform(0.02, 0.08, n),
+         3: rng.uniform(0.08, 0.2, n)}[dim]
     # a few particles flung far away, one with a close companion
     x[0] = 1.0e5
     x[1] = -3.0e4
@@ -110,7 +119,7 @@ def test_coincident_and_single_particles():
     x = np.zeros((5, 2))
     h = np.full(5, 0.1)
     nn, cells = cell_counts(x, h)
-    assert cells[2] == 1 and cells[3] == 1
+    assert cells[2] == (1, 1)
     assert np.all(nn == 4)
     nn, _ = cell_counts(np.array([[3.0, -1.0]]), np.array([0.2]))
     assert nn[0] == 0

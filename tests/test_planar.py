@@ -30,11 +30,12 @@ def _elastic(spec):
 
 
 def _target_profiles(snap, k, dim, spacing):
-    """x-sorted profiles of the target along its centre line (one lattice row in 2D)."""
+    """x-sorted profiles of the target along its centre line (one lattice row in 2D and
+    3D, that of the first lattice points above the centre)."""
     pos = snap.position.values[k]
     select = snap.region.values == 1
-    if dim == 2:
-        select &= (pos[:, 1] > 0) & (pos[:, 1] < spacing)
+    for axis in range(1, dim):
+        select &= (pos[:, axis] > 0) & (pos[:, axis] < spacing)
     fields = {name: snap[name].values[k] for name in snap.data_vars
               if snap[name].dims[:2] == ("time", "particle")}
     fields["u"] = snap.velocity.values[k][:, 0]
@@ -127,3 +128,29 @@ def _row_stressd(snap, spacing):
     pos = snap.position.values[-1]
     row = (snap.region.values == 1) & (pos[:, 1] > 0) & (pos[:, 1] < spacing)
     return snap.stressd.values[-1][row][np.argsort(pos[row, 0])]
+
+
+@pytest.mark.parametrize("name", ["planar_al_al_strength_3d.yaml", "planar_al_fe_strength_3d.yaml"])
+def test_3d_slab_gives_the_uniaxial_strain_answer(results, name):
+    """A slab 32 spacings wide: on the centre line the 3D deviator (all six components, no
+    plane-strain assumption) must give the 1D answer until the side release arrives:
+    the shocked state within 2 % of the exact one, the HEL of yield onset within 3 %,
+    and ahead of yield S_yy = S_zz = -S_xx / 2 with no shear."""
+    spec, tree = results(name)
+    assert tree.attrs["error_plateau"] <= 0.02
+    _, hel, y = _elastic(spec)
+    snap = tree["snapshots"].ds
+    x, f = _target_profiles(snap, -1, 3, spec.particles.spacing)
+    seq = np.sqrt(3.0) * f["sqrt_J2"]
+    assert measure.yield_onset_stress(x, f["sigma"], seq, y) == pytest.approx(hel, rel=0.03)
+    ahead = np.arange(len(x)) > np.nonzero(seq >= y * (1.0 - 1e-9))[0][-1]
+    loaded = ahead & (seq > 0.05 * y)
+    assert loaded.sum() >= 2
+    pos = snap.position.values[-1]
+    row = (snap.region.values == 1) & np.all((pos[:, 1:] > 0) & (pos[:, 1:] < spec.particles.spacing), axis=1)
+    sd = snap.stressd.sel(component=["xx", "yy", "zz", "xy", "yz", "xz"]).values[-1][row]
+    sd = sd[np.argsort(pos[row, 0])][loaded]
+    np.testing.assert_allclose(sd[:, 1], -0.5 * sd[:, 0], rtol=1e-3)
+    np.testing.assert_allclose(sd[:, 2], -0.5 * sd[:, 0], rtol=1e-3)
+    # the row is half a spacing off the centre line: a little shear, no more
+    assert np.abs(sd[:, 3:]).max() <= 1e-2 * np.abs(sd[:, 0]).max()

@@ -167,12 +167,18 @@ def _box_1d(d, lower, upper):
 
 
 MALFORMED = [
-    ("dimension 3", lambda d: put(d, "dimension", 3),
-     "dimension", "3D is not supported yet (dimension must be 1 or 2)"),
-    ("dimension 0", lambda d: put(d, "dimension", 0), "dimension", "dimension must be 1 or 2"),
+    ("dimension 4", lambda d: put(d, "dimension", 4),
+     "dimension", "dimension must be 1, 2 or 3, not 4"),
+    ("dimension 0", lambda d: put(d, "dimension", 0), "dimension", "dimension must be 1, 2 or 3"),
     ("dimension boolean", lambda d: put(d, "dimension", True), "dimension", "not a boolean"),
-    ("cylindrical", lambda d: put(d, "cylindrical", True),
-     "cylindrical", "axisymmetric (cylindrical) runs are not supported yet"),
+    ("axisymmetric geometry", lambda d: put(d, "geometry", "axisymmetric"),
+     "geometry", "axisymmetric runs are not supported yet"),
+    ("axisymmetric geometry in 3D", lambda d: put(put(d, "geometry", "axisymmetric"), "dimension", 3),
+     "geometry", "axisymmetric geometry needs dimension 2, not 3"),
+    ("unknown geometry", lambda d: put(d, "geometry", "spherical"),
+     "geometry", "'cartesian' or 'axisymmetric'"),
+    ("the old cylindrical key", lambda d: put(d, "cylindrical", False),
+     "cylindrical", "Extra inputs are not permitted"),
     ("unknown top-level key", lambda d: put(d, "titel", "x"), "titel", "Extra inputs are not permitted"),
     ("bad units", lambda d: put(d, "units", "imperial"), "units", "'cgs' or 'si'"),
     ("missing control", lambda d: drop(d, "control"), "control", "Field required"),
@@ -301,7 +307,10 @@ def test_no_two_malformed_cases_are_the_same():
 
 MALFORMED_1D = [
     ("cylinder in 1D", lambda d: put(d, "regions.target.shape", {"type": "cylinder", "radius": 1, "length": 1}),
-     "regions.target.shape.type", "a cylinder needs dimension 2; in 1D use a box"),
+     "regions.target.shape.type", "a cylinder needs dimension 2 or 3; in 1D use a box"),
+    ("ring in 1D", lambda d: put(d, "regions.target.shape",
+                                 {"type": "ring", "inner_radius": 1, "outer_radius": 2}),
+     "regions.target.shape.type", "a ring needs dimension 2 (an annulus in the x-y plane); in 1D use a box"),
     ("y velocity in 1D", lambda d: put(d, "regions.flyer.velocity", [500, 1]),
      "regions.flyer.velocity.1", "y component must be 0 in 1D"),
     ("rotation in 1D", lambda d: put(d, "regions.flyer.transforms", [{"rotate": [0, 0, 180]}]),
@@ -322,6 +331,50 @@ MALFORMED_1D = [
 )
 def test_malformed_one_d_specs(mutate, path, reason):
     problems = problems_of(mutate(copy.deepcopy(ONE_D)))
+    assert path in problems, problems
+    assert reason in problems[path]
+
+
+def three_d() -> dict[str, Any]:
+    """The seed scene in 3D: its cylinders and cone are solids of revolution about y."""
+    return put(seed(), "dimension", 3)
+
+
+def test_three_d_spec_keeps_rotations_and_vectors():
+    data = put(three_d(), "regions.projectile.velocity", [0.0, 1.0e5, 2.0e4])
+    put(data, "regions.projectile.transforms.0.rotate", [30, 45, 90])
+    put(data, "regions.cone.transforms.0.translate", [0, 1.5, 0.25])
+    put(data, "output.probes.0.position", [0, 0, 0.5])
+    put(data, "regions.plate", {"shape": {"type": "box", "lower": [-1, 5, -1], "upper": [1, 6, 1]},
+                                "density": 7.85, "eos": "fe"})
+    spec = parse_spec(data)
+    assert spec.dimension == 3 and spec.geometry == "cartesian"
+    assert spec.regions["projectile"].velocity == [0.0, 1.0e5, 2.0e4]
+    assert spec.regions["projectile"].transforms[0].rotate == [30.0, 45.0, 90.0]
+    assert spec.regions["cone"].transforms[0].translate == [0.0, 1.5, 0.25]
+    assert spec.output.probes[0].position == [0.0, 0.0, 0.5]
+    assert spec.regions["plate"].shape.upper == [1.0, 6.0, 1.0]
+    assert parse_spec(seed()).geometry == "cartesian"  # the default
+
+
+MALFORMED_3D = [
+    ("ring in 3D", lambda d: put(d, "regions.cone.shape",
+                                 {"type": "ring", "inner_radius": 0.5, "outer_radius": 1.0}),
+     "regions.cone.shape.type", "a ring needs dimension 2 (an annulus in the x-y plane); in 3D use "
+     "a cylinder, cone, sphere or box"),
+    ("2D box in 3D", lambda d: put(d, "regions.cone.shape", {"type": "box", "lower": [0, 0], "upper": [1, 1]}),
+     "regions.cone.shape.lower", "a box needs 3 components per corner in 3D, got 2"),
+    ("box of 4 components", lambda d: put(d, "regions.cone.shape",
+                                          {"type": "box", "lower": [0, 0, 0, 0], "upper": [1, 1, 1, 1]}),
+     "regions.cone.shape.lower", "at most 3 items"),
+]
+
+
+@pytest.mark.parametrize(
+    "mutate, path, reason", [case[1:] for case in MALFORMED_3D], ids=[case[0] for case in MALFORMED_3D]
+)
+def test_malformed_three_d_specs(mutate, path, reason):
+    problems = problems_of(mutate(three_d()))
     assert path in problems, problems
     assert reason in problems[path]
 

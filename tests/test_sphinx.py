@@ -90,7 +90,8 @@ def test_reference_deck_is_the_seed_scene(reference):
     spec = parse_spec(data)
     seed = parse_spec(load_yaml(SEED_SCENE.read_text(encoding="utf-8"), str(SEED_SCENE)))
     assert spec.title == "disconnect 04"
-    assert spec.units == "cgs" and spec.dimension == 2 and not spec.cylindrical
+    assert spec.units == "cgs" and spec.dimension == 2
+    assert spec.geometry == "cartesian" and data["geometry"] == "cartesian"  # cylindrical FALSE
     assert spec.materials == seed.materials
     assert list(spec.regions) == ["projectile", "cylinder", "cone"]
     assert spec.regions == seed.regions  # shapes, densities, velocities, transforms in order
@@ -438,7 +439,15 @@ MALFORMED = {
     "unknown shape field": (_base(replace={6: "    type sphere radius 1. length 2.;"}), 1, 6,
                             34, "regions.plate.shape.length: Extra inputs are not permitted"),
     "cylindrical TRUE": (_base("cylindrical TRUE;"), 1, 15, 13,
-                         "cylindrical: axisymmetric (cylindrical) runs are not supported"),
+                         "geometry: axisymmetric runs are not supported yet"),
+    "cylindrical TRUE in 3D": (_base("cylindrical TRUE;", replace={
+        1: "dimension 3;", 6: "    type box 0. 0. 0. 1. 0.2 1.;"}), 1, 15, 13,
+        "geometry: axisymmetric geometry needs dimension 2, not 3"),
+    "dimension 4": (_base(replace={1: "dimension 4;"}), 1, 1, 11,
+                    "dimension: dimension must be 1, 2 or 3, not 4"),
+    "ring in 3D": (_base(replace={1: "dimension 3;",
+                                  6: "    type ring inner_radius 0.1 outer_radius 0.2;"}), 1, 6,
+                   10, "regions.plate.shape.type: a ring needs dimension 2"),
     "use_grid_gen FALSE": (_base("use_grid_gen FALSE;"), 1, 15, 14, "cannot be honoured"),
     "disconnect_factor non-number": (_base("disconnect_objects TRUE;", "group a plate;",
                                            "disconnect_factor half a b;"), 1, 17, 19,
@@ -512,6 +521,24 @@ def test_semantic_problems_are_all_reported_in_deck_order():
 
 
 
+def test_a_three_d_deck_is_a_three_d_spec():
+    deck = _base(DISK, "rotate_region plate 90. 0. 0.;", "translate_region disk 0. 0. 0.5;",
+                 "lagrangian_probe 0. 0. 0.5;", "probe_dump_variables pressure;",
+                 "cylindrical FALSE;", replace={1: "dimension 3;",
+                                                6: "    type box 0. 0. 0. 1. 0.2 1.;",
+                                                7: "    eos_material al; velocity 0. 0. 1.e4;"})
+    data, _ = import_deck(deck)
+    assert list(data)[:4] == ["units", "dimension", "geometry", "materials"]
+    spec = parse_spec(data)
+    assert spec.dimension == 3 and spec.geometry == "cartesian"
+    plate, disk = spec.regions["plate"], spec.regions["disk"]
+    assert plate.shape.lower == [0.0, 0.0, 0.0] and plate.shape.upper == [1.0, 0.2, 1.0]
+    assert plate.velocity == [0.0, 0.0, 1.0e4]
+    assert plate.transforms[0].rotate == [90.0, 0.0, 0.0]  # about x: refused in 2D
+    assert disk.shape.type == "sphere" and disk.transforms[0].translate == [0.0, 0.0, 0.5]
+    assert spec.output.probes[0].position == [0.0, 0.0, 0.5]
+
+
 def test_spec_problems_come_after_the_deck_problems_at_their_statements():
     # A deck with problems of its own is not validated as a spec (its mapping is partial).
     with pytest.raises(SpecError) as info:
@@ -523,8 +550,7 @@ def test_spec_problems_come_after_the_deck_problems_at_their_statements():
         import_deck(_base("cylindrical TRUE;", replace={1: "", 3: "nparticles 0;"}), "d.sphinx")
     assert info.value.problems == [
         ("line 3, column 12", "particles.nparticles: Input should be greater than 0"),
-        ("line 15, column 13",
-         "cylindrical: axisymmetric (cylindrical) runs are not supported yet"),
+        ("line 15, column 13", "geometry: axisymmetric runs are not supported yet"),
         ("line 15, column 18", "dimension: Field required (the deck has no dimension D)"),
     ]
     assert info.value.lines()[0] == ("d.sphinx: line 3, column 12: particles.nparticles: "
@@ -538,6 +564,24 @@ def test_reference_deck_is_the_hand_written_partial_study(reference):
     imported = parse_spec(reference[0])
     written = load_spec(STUDIES / "seed_partial.yaml")
     assert imported.model_dump() == written.model_dump()
+
+
+def test_reference_deck_in_3d_is_the_3d_partial_study():
+    """The reference deck with `dimension 3` is studies/seed_partial_3d.yaml, but for what
+    that file states it chooses for 3D: the particle count, the neighbour number, the
+    restart interval (and its title)."""
+    text = REFERENCE.read_text(encoding="utf-8").replace("dimension 2;", "dimension 3;")
+    imported = parse_spec(import_deck(text, "3d.sphinx")[0]).model_dump()
+    written = load_spec(STUDIES / "seed_partial_3d.yaml").model_dump()
+    assert imported["dimension"] == 3
+    chosen = {"particles": ("nparticles",), "smoothing": ("average_nn",),
+              "output": ("restart",), "title": ()}
+    for key, fields in chosen.items():
+        for name in fields:
+            assert imported[key][name] != written[key][name]
+            imported[key][name] = written[key][name]
+    imported["title"] = written["title"]
+    assert imported == written
 
 
 def test_cli_import_writes_a_spec_that_loads_back(reference, tmp_path):

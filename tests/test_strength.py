@@ -2,8 +2,9 @@
 return, the Jaumann stress rate, its objectivity under a rigid SPH rotation, and a body in
 uniform translation through the full integrator.
 
-Conventions: ``grad[i, a, b] = dv^a/dx^b``; ``S`` holds the in-plane block; 2D is plane
-strain (``S_zz = -(S_xx + S_yy)``), 1D is uniaxial strain (``S_yy = S_zz = -S_xx/2``).
+Conventions: ``grad[i, a, b] = dv^a/dx^b``; ``S`` holds the dim x dim block, the whole
+tensor in 3D; 2D is plane strain (``S_zz = -(S_xx + S_yy)``), 1D is uniaxial strain
+(``S_yy = S_zz = -S_xx/2``).
 """
 
 from __future__ import annotations
@@ -35,10 +36,12 @@ def table_of(*pairs):
 
 
 def full3(S):
-    """The 3x3 deviator of each particle from the stored in-plane block."""
+    """The 3x3 deviator of each particle from the stored block."""
     n, dim = S.shape[:2]
     out = np.zeros((n, 3, 3))
-    if dim == 1:
+    if dim == 3:
+        out[:] = S
+    elif dim == 1:
         out[:, 0, 0] = S[:, 0, 0]
         out[:, 1, 1] = out[:, 2, 2] = -0.5 * S[:, 0, 0]
     else:
@@ -55,15 +58,24 @@ def j2(S):
 # --------------------------------------------------------------------------- radial return
 
 
-def test_radial_return_2d():
+def _random_deviators(rng, n, dim):
+    """Symmetric (n, dim, dim) blocks; traceless in 3D (2D and 1D carry S_zz implicitly)."""
+    S = rng.normal(size=(n, dim, dim))
+    S = 0.5 * (S + np.swapaxes(S, 1, 2))
+    if dim == 3:
+        S -= np.trace(S, axis1=1, axis2=2)[:, None, None] / 3.0 * np.eye(3)
+    return S
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_radial_return(dim):
     table = table_of((G_AL, Y_AL), (G_FE, Y_FE))
     rng = np.random.default_rng(3)
     n = 64
     mat = (np.arange(n) % 2).astype(np.int64)
     y = table[mat, 7]
     g = table[mat, 6]
-    S = rng.normal(size=(n, 2, 2))
-    S[:, 1, 0] = S[:, 0, 1]
+    S = _random_deviators(rng, n, dim)
     # scale each deviator to a chosen sqrt(3 J2) / Y between 0.2 and 5
     target = np.where(np.arange(n) % 4 < 2, rng.uniform(1.01, 5.0, n), rng.uniform(0.2, 0.99, n))
     S *= (target * y / np.sqrt(3.0 * j2(S)))[:, None, None]
@@ -81,7 +93,7 @@ def test_radial_return_2d():
     assert np.array_equal(S[~above], before[~above])
     np.testing.assert_allclose(eps[above], 0.25 + (seq - y)[above] / (3.0 * g[above]), rtol=1e-13)
     assert np.all(eps[~above] == 0.25)
-    assert np.all(S[:, 0, 1] == S[:, 1, 0])
+    assert np.array_equal(S, np.swapaxes(S, 1, 2))
 
 
 def test_radial_return_1d():
@@ -178,6 +190,28 @@ def test_stress_rate_pure_spin_is_a_rotation():
         np.testing.assert_allclose(dS[k], fd, rtol=0, atol=1e-7 * np.abs(S[k]).max() * abs(w[k]))
 
 
+def test_stress_rate_3d_matches_the_reference_and_keeps_the_deviator():
+    """The full 3D rate (3D spin, no plane-strain assumption) against numpy's: symmetric
+    to the last bit and traceless to round-off."""
+    table = table_of((G_AL, Y_AL), (G_FE, Y_FE))
+    rng = np.random.default_rng(12)
+    n = 50
+    mat = rng.integers(0, 2, n).astype(np.int64)
+    grad = rng.normal(size=(n, 3, 3)) * 1e3
+    S = _random_deviators(rng, n, 3) * 1e9
+    dS = _rate(S, grad, mat, table)
+    ref = jaumann_reference(S, grad, table[mat, 6])
+    scale = np.abs(ref).max()
+    np.testing.assert_allclose(dS, ref, rtol=0, atol=1e-13 * scale)
+    assert np.array_equal(dS, np.swapaxes(dS, 1, 2))
+    assert np.abs(np.trace(dS, axis1=1, axis2=2)).max() <= 1e-13 * scale
+    # a pure spin leaves J2 unchanged at first order: S:dS = 0
+    spin = grad - np.swapaxes(grad, 1, 2)
+    dS = _rate(S, spin, mat, table)
+    sds = np.einsum("nab,nab->n", S, dS)
+    assert np.all(np.abs(sds) <= 1e-13 * np.einsum("nab,nab->n", S, S) * np.abs(spin).max())
+
+
 def test_stress_rate_general_gradient_matches_3d_reference():
     table = table_of((G_AL, Y_AL), (G_FE, Y_FE))
     rng = np.random.default_rng(11)
@@ -214,7 +248,7 @@ def _sph_gradient(x, v, m, rho, h, grad, work):
     """The solver's velocity gradient: ``pair_rates`` on the particles in cell order."""
     p, csq, sig, dv, drho, de, nn, mumax = work
     cells = neighbours.build_cells(x, h)
-    order = cells[5]
+    order = cells[4]
     stats = np.zeros((0, 1, 4), dtype=np.int32)
     # no artificial stress, correction, groups or damage: those arguments are None
     forces.pair_rates(x[order], v[order], m[order], rho[order], h[order], p[order],
@@ -324,22 +358,104 @@ def test_rigid_rotation_is_objective():
           f"|S-R S0 R^T|/|S0|={err_exact.max():.3e} (predicted {predicted:.3e})")
 
 
+def _lattice_moment_3d(h_over_dx):
+    """lambda = -sum_j V_j (x_ij)^2 W'(r)/r over a full cubic lattice (dx = 1): the
+    lattice's second moment is lambda times the identity by cubic symmetry."""
+    n = int(math.ceil(SUPPORT * h_over_dx)) + 1
+    k = np.arange(-n, n + 1, dtype=float)
+    X, Y, Z = np.meshgrid(k, k, k, indexing="ij")
+    r = np.sqrt(X * X + Y * Y + Z * Z).ravel()
+    inside = (r > 0.0) & (r < SUPPORT * h_over_dx)
+    dw = np.array([cubic_dw(q, h_over_dx, 3) for q in r[inside]])
+    return -float(np.sum(X.ravel()[inside] ** 2 * dw / r[inside]))
+
+
+def _rodrigues(axis, angle):
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k), k
+
+
+def test_rigid_rotation_about_an_oblique_axis_is_objective_in_3d():
+    """The 3D counterpart of :func:`test_rigid_rotation_is_objective`: a sphere (radius 7
+    spacings) turns a quarter turn about the axis (1, 2, 3)/sqrt(14), every particle
+    starting with the same full deviator S0 (shear in all three planes). In the interior
+    the cubic lattice is complete and the SPH gradient of v = omega n x x is lambda times
+    the true spin (lambda the 3D lattice moment): no strain rate, so sqrt(J2) keeps its
+    value to 1e-6, and S turns about n by lambda pi/2 within Heun's phase error."""
+    dx, h_over_dx, radius_cells = 0.1, 1.5, 7
+    omega, nsteps = 2.0, 320  # Heun's gain, 1 + (2 omega dt)^4 / 8 a step, stays < 1e-6
+    axis = np.array([1.0, 2.0, 3.0]) / math.sqrt(14.0)
+    k = (np.arange(-radius_cells, radius_cells + 1)) * dx
+    x0 = np.stack([a.ravel() for a in np.meshgrid(k, k, k, indexing="ij")], axis=1)
+    radius = radius_cells * dx
+    x0 = x0[np.linalg.norm(x0, axis=1) <= radius * (1 + 1e-12)]
+    n = len(x0)
+    interior = np.linalg.norm(x0, axis=1) + SUPPORT * h_over_dx * dx <= radius * (1 + 1e-12)
+    assert interior.sum() > 200 and (~interior).sum() > 500
+
+    rho = np.full(n, RHO0)
+    m = np.full(n, RHO0 * dx**3)
+    h = np.full(n, h_over_dx * dx)
+    mat = np.zeros(n, dtype=np.int64)
+    table = table_of((G_AL, 1e30))  # never yields
+    work = (np.zeros(n), np.full(n, C0 * C0), np.zeros((n, 3, 3)), np.zeros((n, 3)),
+            np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(n))
+    _, K = _rodrigues(axis, 0.0)
+
+    def kinematics(t):
+        R, _ = _rodrigues(axis, omega * t)
+        x = np.ascontiguousarray(x0 @ R.T)
+        return x, omega * x @ K.T
+
+    S0 = np.array([[1e9, 3e8, -2e8], [3e8, -4e8, 5e8], [-2e8, 5e8, -6e8]])
+    S = np.tile(S0, (n, 1, 1))
+    j2_0 = j2(S)
+    grad = np.zeros((n, 3, 3))
+    k1 = np.zeros_like(S)
+    k2 = np.zeros_like(S)
+    dt = 0.5 * math.pi / omega / nsteps
+    lam = _lattice_moment_3d(h_over_dx)
+
+    x, v = kinematics(0.0)
+    _sph_gradient(x, v, m, rho, h, grad, work)
+    np.testing.assert_allclose(grad[interior], np.broadcast_to(lam * omega * K, (interior.sum(), 3, 3)),
+                               rtol=0, atol=1e-12 * omega)
+    for step in range(nsteps):
+        strength.stress_rate(S, grad, mat, table, NO_DAMAGE, k1)
+        S_pred = S + dt * k1
+        x, v = kinematics((step + 1) * dt)
+        _sph_gradient(x, v, m, rho, h, grad, work)
+        strength.stress_rate(S_pred, grad, mat, table, NO_DAMAGE, k2)
+        S = S + 0.5 * dt * (k1 + k2)
+
+    drift = np.abs(np.sqrt(j2(S)) / np.sqrt(j2_0) - 1.0)
+    assert drift[interior].max() < 1e-6, drift[interior].max()
+    R, _ = _rodrigues(axis, lam * 0.5 * math.pi)
+    err = np.linalg.norm(S[interior] - R @ S0 @ R.T, axis=(1, 2)).max() / np.linalg.norm(S0)
+    assert err < 2.0 * math.pi**3 / (6.0 * nsteps**2), err
+    # the edge, with its incomplete kernels, does see a strain rate: the check has teeth
+    assert drift[~interior].max() > 1e3 * drift[interior].max()
+    print(f"\nobjectivity 3D: n={n}, interior={interior.sum()}, lambda={lam:.9f}, "
+          f"interior max |dsqrtJ2|/sqrtJ2={drift[interior].max():.3e}, "
+          f"edge max={drift[~interior].max():.3e}, |S-R(lam)S0R^T|/|S0|={err:.3e}")
+
+
 # --------------------------------------------------------------------------- translation
 
 
-def test_uniform_translation_through_the_integrator():
+@pytest.mark.parametrize("dim, sides", [(2, (10, 7)), (3, (7, 5, 6))])
+def test_uniform_translation_through_the_integrator(dim, sides):
     dx = 0.1
-    nx, ny = 10, 7
-    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
-    x0 = np.column_stack([(i.ravel() + 0.5) * dx + 1.0, (j.ravel() + 0.5) * dx - 0.4])
+    k = np.meshgrid(*[np.arange(s) for s in sides], indexing="ij")
+    x0 = np.column_stack([(a.ravel() + 0.5) * dx for a in k]) + np.array([1.0, -0.4, 0.3])[:dim]
     n = len(x0)
-    vel = np.array([1.0e5, -4.0e4])
+    vel = np.array([1.0e5, -4.0e4, 2.5e4])[:dim]
     v = np.tile(vel, (n, 1))
-    state = State.create(x0.copy(), v, np.full(n, RHO0), np.zeros(n), np.full(n, RHO0 * dx * dx),
+    state = State.create(x0.copy(), v, np.full(n, RHO0), np.zeros(n), np.full(n, RHO0 * dx**dim),
                          np.zeros(n, dtype=np.int64), h=np.full(n, 1.5 * dx), strength=True,
                          keep_grad=False, track_plastic=True)
     table = table_of((G_AL, Y_AL))
-    sim = Simulation(state, table, Numerics(dim=2, spacing=dx))
+    sim = Simulation(state, table, Numerics(dim=dim, spacing=dx))
     sim.initialise()
     p0 = state.p.copy()
     assert np.all(p0 == 0.0)  # rho0, e = 0 is the reference state

@@ -468,10 +468,15 @@ def _word(token: _Token, what: str) -> str:
     return token.text
 
 
+def _geometry(token: _Token, what: str) -> str:
+    """`cylindrical TRUE` is SPHINX's 2D axisymmetric (r-z) geometry, FALSE the Cartesian one."""
+    return "axisymmetric" if _boolean(token, what) else "cartesian"
+
+
 #: Single-valued top-level keywords that are one spec field each: (field path, reader).
 _FIELDS: dict[str, tuple[str, Callable[[_Token, str], Any]]] = {
     "dimension": ("dimension", _integer),
-    "cylindrical": ("cylindrical", _boolean),
+    "cylindrical": ("geometry", _geometry),
     "disconnect_objects": ("coupling.disconnect_objects", _boolean),
     "disconnect_damage": ("coupling.disconnect_damage", _boolean),
     "nparticles": ("particles.nparticles", _integer),
@@ -487,7 +492,7 @@ _FIELDS: dict[str, tuple[str, Callable[[_Token, str], Any]]] = {
 }
 
 #: Every path `_Importer.spec` fills, in the spec's field order.
-_ORDER = ("title", "units", "dimension", "cylindrical", "materials.eos",
+_ORDER = ("title", "units", "dimension", "geometry", "materials.eos",
           "materials.strength", "regions", "groups", "coupling.disconnect_objects",
           "coupling.factors", "coupling.disconnect_damage", "coupling.failure",
           "particles.nparticles", "smoothing.h_inp", "smoothing.h_vary",

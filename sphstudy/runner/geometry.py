@@ -1,10 +1,15 @@
 """Shapes, transforms and the shared particle lattice (docs/model.md section 8).
 
-A shape is centred at its own origin with its axis along y. A region is a shape moved
-by a sequence of rotations (degrees, about x then y then z) and translations, applied
-in the order written. Membership of a world point is tested by undoing the transforms.
-All regions share one square lattice with points at ``(k + 1/2) * spacing``, so that no
-point falls on a face at a multiple of the spacing (such as y = 0 between two regions).
+A shape is centred at its own origin with its axis along y. A cylinder or cone measures
+its radius from that axis: ``|x|`` in 2D (a rectangle, a triangle), ``sqrt(x^2 + z^2)``
+in 3D (a solid of revolution); a sphere is a disk in 2D and a ball in 3D; a ring (an
+annulus) exists in 2D only; a box has one component per dimension in each corner.
+A region is a shape moved by a sequence of rotations (degrees, about x then y then z,
+``R = Rz Ry Rx``; in 2D only the z angle may be non-zero) and translations, applied in
+the order written. Membership of a world point is tested by undoing the transforms.
+All regions share one lattice (square in 2D, simple cubic in 3D) with points at
+``(k + 1/2) * spacing``, so that no point falls on a face at a multiple of the spacing
+(such as y = 0 between two regions).
 A layer (a weld) has no shape of its own: it takes points of two filled regions at their
 interface (:func:`layer_points`).
 """
@@ -85,7 +90,8 @@ def contains_local(shape, p):
         hi = np.asarray(q["upper"], dtype=float)
         return np.all((p >= lo) & (p <= hi), axis=1)
     y = p[:, 1]
-    rad = np.abs(p[:, 0])
+    # distance from the y axis: |x| in 2D, sqrt(x^2 + z^2) in 3D
+    rad = np.hypot(p[:, 0], p[:, 2]) if p.shape[1] == 3 else np.abs(p[:, 0])
     if kind == "sphere":
         return np.sum(p * p, axis=1) <= q["radius"] ** 2
     if kind == "ring":
@@ -114,15 +120,23 @@ def measure(shape, dim):
     q = shape.params
     if shape.kind == "box":
         return float(np.prod(np.asarray(q["upper"]) - np.asarray(q["lower"])))
-    if dim != 2:
-        raise ValueError(f"shape {shape.kind} needs dimension 2")
+    if shape.kind == "ring" and dim != 2:
+        raise ValueError("shape ring needs dimension 2")
+    if dim not in (2, 3):
+        raise ValueError(f"shape {shape.kind} needs dimension 2 or 3")
+    if dim == 2:
+        if shape.kind == "cylinder":
+            return 2.0 * q["radius"] * q["length"]
+        if shape.kind == "cone":
+            return q["radius"] * q["length"]
+        if shape.kind == "ring":
+            return np.pi * (q["outer_radius"] ** 2 - q["inner_radius"] ** 2)
+        return np.pi * q["radius"] ** 2
     if shape.kind == "cylinder":
-        return 2.0 * q["radius"] * q["length"]
+        return np.pi * q["radius"] ** 2 * q["length"]
     if shape.kind == "cone":
-        return q["radius"] * q["length"]
-    if shape.kind == "ring":
-        return np.pi * (q["outer_radius"] ** 2 - q["inner_radius"] ** 2)
-    return np.pi * q["radius"] ** 2
+        return np.pi * q["radius"] ** 2 * q["length"] / 3.0
+    return 4.0 / 3.0 * np.pi * q["radius"] ** 3
 
 
 def _local_bounds(shape, dim):
@@ -133,7 +147,8 @@ def _local_bounds(shape, dim):
         r = q.get("radius", q.get("outer_radius"))
         return -np.full(dim, r), np.full(dim, r)
     r, half = q["radius"], 0.5 * q["length"]
-    return np.array([-r, -half]), np.array([r, half])
+    lo, hi = np.array([-r, -half, -r]), np.array([r, half, r])
+    return lo[:dim], hi[:dim]
 
 
 def bounds(placed, dim):

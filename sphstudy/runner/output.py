@@ -223,9 +223,9 @@ class ResultFile:
         return self._series(self._group("/history", coords), _history_dims,
                             {**HISTORY, **INTERFACE}, BATCH)
 
-    def probe(self, name, attrs, variables):
+    def probe(self, name, attrs, variables, dim):
         """One probe's variables over time; ``attrs`` say what the probe is."""
-        coords = {"component": derived.STRESS_COMPONENTS} if "stressd" in variables else {}
+        coords = {"component": derived.stress_components(dim)} if "stressd" in variables else {}
         return self._series(self._group(f"/probes/{name}", coords, attrs=attrs), _probe_dims,
                             PARTICLE, BATCH)
 
@@ -233,7 +233,7 @@ class ResultFile:
         """Per-particle fields, written as taken, with each particle's region and group."""
         coords = {"axis": AXES[: scene.numerics.dim]}
         if "stressd" in variables:
-            coords["component"] = derived.STRESS_COMPONENTS
+            coords["component"] = derived.stress_components(scene.numerics.dim)
         region = scene.state.mat.astype(np.int32)
         static = {
             "region": (("particle",), region, {

@@ -165,7 +165,8 @@ class Probe(_Handler):
         attrs = {"kind": self.kind, "position": self.position}
         if self.kind == "lagrangian":
             attrs["particle"] = self.particle
-        super().__init__(results.probe(spec_probe.name, attrs, self.variables), interval)
+        super().__init__(results.probe(spec_probe.name, attrs, self.variables,
+                                       scene.numerics.dim), interval)
 
     def _record(self, sim, wall):
         s = sim.state

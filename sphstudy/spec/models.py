@@ -20,6 +20,7 @@ from pydantic import (
     AfterValidator,
     ConfigDict,
     Field,
+    ValidationInfo,
     field_validator,
     model_serializer,
     model_validator,
@@ -146,7 +147,8 @@ class Materials(SpecModel):
 
 
 class Cylinder(SpecModel):
-    """Cylinder along y, centred at the origin: |x| <= radius, |y| <= length/2 in 2D."""
+    """Cylinder along y, centred at the origin: |x| <= radius, |y| <= length/2 in 2D (a
+    rectangle); x^2 + z^2 <= radius^2, |y| <= length/2 in 3D."""
 
     type: Literal["cylinder"] = Field(description="Shape type.")
     radius: PositiveFloat = Field(description="Radius (length).")
@@ -154,7 +156,8 @@ class Cylinder(SpecModel):
 
 
 class Cone(SpecModel):
-    """Cone along y: base of `radius` at y = -length/2, apex at y = +length/2."""
+    """Cone along y: base of `radius` at y = -length/2, apex at y = +length/2; the radius
+    of a point is |x| in 2D (a triangle), sqrt(x^2 + z^2) in 3D."""
 
     type: Literal["cone"] = Field(description="Shape type.")
     radius: PositiveFloat = Field(description="Radius of the base (length).")
@@ -185,14 +188,14 @@ class Box(SpecModel):
 
 
 class Sphere(SpecModel):
-    """Sphere (a disk in 2D) centred at the origin."""
+    """Sphere centred at the origin: a disk in 2D, a ball in 3D."""
 
     type: Literal["sphere"] = Field(description="Shape type.")
     radius: PositiveFloat = Field(description="Radius (length).")
 
 
 class Ring(SpecModel):
-    """Annulus centred at the origin: inner_radius <= r <= outer_radius (2D)."""
+    """Annulus centred at the origin: inner_radius <= r <= outer_radius (2D only)."""
 
     type: Literal["ring"] = Field(description="Shape type.")
     inner_radius: PositiveFloat = Field(description="Inner radius (length).")
@@ -249,7 +252,8 @@ class Transform(SpecModel):
     rotate: Vector | None = Field(
         default=None,
         description="Rotation about the origin [ax, ay, az] in degrees, x then y then z; "
-        "missing angles are 0. Also turns the region's velocity.",
+        "missing angles are 0 (in 2D only az may be non-zero; none in 1D). Also turns the "
+        "region's velocity.",
     )
     translate: Vector | None = Field(
         default=None, description="Shift [dx, dy, dz] (length); missing components are 0."
@@ -518,11 +522,15 @@ class RunSpec(SpecModel):
         default="cgs", description="Unit system of every quantity in the spec."
     )
     dimension: Int = Field(
-        description="Number of space dimensions: 1 (uniaxial strain) or 2 (plane strain).",
-        json_schema_extra={"enum": [1, 2]},
+        description="Number of space dimensions: 1 (uniaxial strain), 2 (plane strain) or "
+        "3 (three dimensions).",
+        json_schema_extra={"enum": [1, 2, 3]},
     )
-    cylindrical: bool = Field(
-        default=False, description="2D axisymmetric geometry (not supported yet; must be false)."
+    geometry: Literal["cartesian", "axisymmetric"] = Field(
+        default="cartesian",
+        description="`cartesian`: the space of `dimension`; `axisymmetric`: 2D r-z about the "
+        "y axis, x >= 0 being the radius, as SPHINX's `cylindrical TRUE` decks (needs "
+        "dimension 2; not supported yet).",
     )
     materials: Materials = Field(description="Named EOS and strength parameter sets.")
     regions: dict[Identifier, Region] = Field(
@@ -569,18 +577,19 @@ class RunSpec(SpecModel):
     @field_validator("dimension")
     @classmethod
     def _supported_dimension(cls, dimension: int) -> int:
-        if dimension == 3:
-            raise ValueError("3D is not supported yet (dimension must be 1 or 2)")
-        if dimension not in (1, 2):
-            raise ValueError(f"dimension must be 1 or 2, not {dimension}")
+        if dimension not in (1, 2, 3):
+            raise ValueError(f"dimension must be 1, 2 or 3, not {dimension}")
         return dimension
 
-    @field_validator("cylindrical")
+    @field_validator("geometry")
     @classmethod
-    def _not_axisymmetric(cls, cylindrical: bool) -> bool:
-        if cylindrical:
-            raise ValueError("axisymmetric (cylindrical) runs are not supported yet")
-        return cylindrical
+    def _not_axisymmetric(cls, geometry: str, info: ValidationInfo) -> str:
+        if geometry == "axisymmetric":
+            dimension = info.data.get("dimension")  # absent when it failed its own checks
+            if dimension is not None and dimension != 2:
+                raise ValueError(f"axisymmetric geometry needs dimension 2, not {dimension}")
+            raise ValueError("axisymmetric runs are not supported yet")
+        return geometry
 
     @model_validator(mode="after")
     def _check_whole_spec(self) -> RunSpec:
@@ -669,8 +678,14 @@ def _check_dimension(spec: RunSpec) -> Iterator[Problem]:
                     (*at, "shape", "lower"),
                     f"a box needs {d} components per corner in {d}D, got {len(shape.lower)}",
                 )
+        elif isinstance(shape, Ring):
+            if d != 2:
+                yield (*at, "shape", "type"), (
+                    f"a ring needs dimension 2 (an annulus in the x-y plane); in {d}D use "
+                    + ("a box" if d == 1 else "a cylinder, cone, sphere or box"))
         elif d < 2 and not isinstance(shape, Layer):
-            yield (*at, "shape", "type"), f"a {shape.type} needs dimension 2; in 1D use a box"
+            yield (*at, "shape", "type"), (f"a {shape.type} needs dimension 2 or 3; in 1D "
+                                           "use a box")
         yield from _beyond_dimension(region.velocity, d, (*at, "velocity"))
         for index, step in enumerate(region.transforms):
             step_at = (*at, "transforms", index)

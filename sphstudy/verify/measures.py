@@ -3,7 +3,8 @@
 ``planar_impact``: the exact profile at the run's end time (``exact.planar_fields`` of
 ``exact.planar_impact``, for any flyer and target, with or without strength) is compared
 with the particles of the flyer and target (in 2D, the two lattice rows next to the
-strip's centre line, where the state is uniaxial strain until lateral release arrives).
+strip's centre line, in 3D the four next to the slab's, where the state is uniaxial
+strain until lateral release arrives).
 Measures:
 
 * ``error_l1`` -- ``sum_i V_i |u_i - u_exact(x_i)| / (V sum_i V_i)`` over those particles
@@ -39,9 +40,9 @@ def errors(spec, scene, state):
     velocity = flyer.velocity[0]
     x0 = target.shape.lower[0]
     select = np.isin(state.mat, [names.index(ver.flyer), names.index(ver.target)])
-    if spec.dimension == 2:
-        centre = 0.5 * (target.shape.lower[1] + target.shape.upper[1])
-        select &= np.abs(state.x[:, 1] - centre) < scene.spacing
+    for axis in range(1, spec.dimension):
+        centre = 0.5 * (target.shape.lower[axis] + target.shape.upper[axis])
+        select &= np.abs(state.x[:, axis] - centre) < scene.spacing
     x = state.x[select, 0] - x0
     u = state.v[select, 0]
     stress = state.p[select] - (state.S[select, 0, 0] if state.strength else 0.0)

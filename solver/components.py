@@ -1,0 +1,32 @@
+"""A particle's vectors and symmetric tensors as tuples of scalars, padded to three
+dimensions with zeros.
+
+The pair loops hold every vector and tensor in scalars (registers), so that they
+allocate nothing; these loads give them one expression for 1, 2 and 3 dimensions. The
+padding adds exact zeros, so a 1D or 2D sum is the same to the last bit as one written
+for that dimension alone.
+"""
+
+from numba import njit
+
+
+@njit(cache=True, inline="always")
+def vector(a, i, dim):
+    """``(a[i, 0], a[i, 1], a[i, 2])`` of an (N, dim) array, 0 beyond ``dim``."""
+    if dim == 1:
+        return a[i, 0], 0.0, 0.0
+    if dim == 2:
+        return a[i, 0], a[i, 1], 0.0
+    return a[i, 0], a[i, 1], a[i, 2]
+
+
+@njit(cache=True, inline="always")
+def symmetric(a, i, dim):
+    """``(xx, xy, xz, yy, yz, zz)`` of the symmetric (N, dim, dim) array ``a`` at row i,
+    0 beyond ``dim``."""
+    xx = a[i, 0, 0]
+    if dim == 1:
+        return xx, 0.0, 0.0, 0.0, 0.0, 0.0
+    if dim == 2:
+        return xx, a[i, 0, 1], 0.0, a[i, 1, 1], 0.0, 0.0
+    return xx, a[i, 0, 1], a[i, 0, 2], a[i, 1, 1], a[i, 1, 2], a[i, 2, 2]
