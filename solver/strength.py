@@ -37,8 +37,8 @@ def stress_rate(S, grad, mat, table, damage, dS):
 
     ``edot`` and ``Omega`` are the symmetric and antisymmetric parts of the velocity
     gradient ``grad``. The trace is the full 3D trace (``edot_zz = 0`` in 1D and 2D). A
-    failed particle
-    (``damage`` >= 1, when it has a row per particle) carries no deviator: ``dS = 0``.
+    failed particle (``damage`` >= 1, when it has a row per particle) carries no
+    deviator: ``dS = 0``.
     """
     n, dim = S.shape[0], S.shape[1]
     failure = damage.shape[0] == n

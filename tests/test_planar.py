@@ -108,26 +108,33 @@ def test_elastic_precursor_and_hel_1d(results):
     assert np.median(np.abs(f["sxx"][behind])) == pytest.approx(2.0 * y / 3.0, rel=0.02)
 
 
-def test_plane_strain_strip_gives_the_1d_hel(results):
-    spec, tree = results("planar_al_al_strip.yaml")
+def _ahead_of_yield(spec, tree, dim):
+    """On the target's centre-line row at the end: the HEL of yield onset (with the exact
+    one and Y), and the deviator components (``stressd`` as labelled) of the loaded
+    particles ahead of yield, in x order."""
     _, hel, y = _elastic(spec)
     snap = tree["snapshots"].ds
-    x, f = _target_profiles(snap, -1, 2, spec.particles.spacing)
+    spacing = spec.particles.spacing
+    x, f = _target_profiles(snap, -1, dim, spacing)
     seq = np.sqrt(3.0) * f["sqrt_J2"]
-    assert measure.yield_onset_stress(x, f["sigma"], seq, y) == pytest.approx(hel, rel=0.03)
-    # uniaxial strain on the centre line ahead of yield: S_yy = S_zz = -S_xx / 2
+    onset = measure.yield_onset_stress(x, f["sigma"], seq, y)
     ahead = np.arange(len(x)) > np.nonzero(seq >= y * (1.0 - 1e-9))[0][-1]
     loaded = ahead & (seq > 0.05 * y)
-    assert loaded.sum() >= 5
-    sd = _row_stressd(snap, spec.particles.spacing)
-    np.testing.assert_allclose(sd[loaded, 1], -0.5 * sd[loaded, 0], rtol=1e-3)
-    np.testing.assert_allclose(sd[loaded, 2], -0.5 * sd[loaded, 0], rtol=1e-3)
-
-
-def _row_stressd(snap, spacing):
     pos = snap.position.values[-1]
-    row = (snap.region.values == 1) & (pos[:, 1] > 0) & (pos[:, 1] < spacing)
-    return snap.stressd.values[-1][row][np.argsort(pos[row, 0])]
+    row = (snap.region.values == 1) & np.all((pos[:, 1:] > 0) & (pos[:, 1:] < spacing), axis=1)
+    stressd = snap.stressd.values[-1][row][np.argsort(pos[row, 0])][loaded]
+    labels = [str(c) for c in snap.component.values]
+    return onset, hel, {label: stressd[:, k] for k, label in enumerate(labels)}
+
+
+def test_plane_strain_strip_gives_the_1d_hel(results):
+    spec, tree = results("planar_al_al_strip.yaml")
+    onset, hel, sd = _ahead_of_yield(spec, tree, 2)
+    assert onset == pytest.approx(hel, rel=0.03)
+    # uniaxial strain on the centre line ahead of yield: S_yy = S_zz = -S_xx / 2
+    assert len(sd["xx"]) >= 5
+    np.testing.assert_allclose(sd["yy"], -0.5 * sd["xx"], rtol=1e-3)
+    np.testing.assert_allclose(sd["zz"], -0.5 * sd["xx"], rtol=1e-3)
 
 
 @pytest.mark.parametrize("name", ["planar_al_al_strength_3d.yaml", "planar_al_fe_strength_3d.yaml"])
@@ -135,22 +142,14 @@ def test_3d_slab_gives_the_uniaxial_strain_answer(results, name):
     """A slab 32 spacings wide: on the centre line the 3D deviator (all six components, no
     plane-strain assumption) must give the 1D answer until the side release arrives:
     the shocked state within 2 % of the exact one, the HEL of yield onset within 3 %,
-    and ahead of yield S_yy = S_zz = -S_xx / 2 with no shear."""
+    and ahead of yield S_yy = S_zz = -S_xx / 2 with next to no shear."""
     spec, tree = results(name)
     assert tree.attrs["error_plateau"] <= 0.02
-    _, hel, y = _elastic(spec)
-    snap = tree["snapshots"].ds
-    x, f = _target_profiles(snap, -1, 3, spec.particles.spacing)
-    seq = np.sqrt(3.0) * f["sqrt_J2"]
-    assert measure.yield_onset_stress(x, f["sigma"], seq, y) == pytest.approx(hel, rel=0.03)
-    ahead = np.arange(len(x)) > np.nonzero(seq >= y * (1.0 - 1e-9))[0][-1]
-    loaded = ahead & (seq > 0.05 * y)
-    assert loaded.sum() >= 2
-    pos = snap.position.values[-1]
-    row = (snap.region.values == 1) & np.all((pos[:, 1:] > 0) & (pos[:, 1:] < spec.particles.spacing), axis=1)
-    sd = snap.stressd.sel(component=["xx", "yy", "zz", "xy", "yz", "xz"]).values[-1][row]
-    sd = sd[np.argsort(pos[row, 0])][loaded]
-    np.testing.assert_allclose(sd[:, 1], -0.5 * sd[:, 0], rtol=1e-3)
-    np.testing.assert_allclose(sd[:, 2], -0.5 * sd[:, 0], rtol=1e-3)
+    onset, hel, sd = _ahead_of_yield(spec, tree, 3)
+    assert onset == pytest.approx(hel, rel=0.03)
+    assert len(sd["xx"]) >= 2
+    np.testing.assert_allclose(sd["yy"], -0.5 * sd["xx"], rtol=1e-3)
+    np.testing.assert_allclose(sd["zz"], -0.5 * sd["xx"], rtol=1e-3)
     # the row is half a spacing off the centre line: a little shear, no more
-    assert np.abs(sd[:, 3:]).max() <= 1e-2 * np.abs(sd[:, 0]).max()
+    shear = np.abs(np.stack([sd["xy"], sd["yz"], sd["xz"]])).max()
+    assert shear <= 1e-2 * np.abs(sd["xx"]).max()
