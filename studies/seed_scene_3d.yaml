@@ -8,10 +8,10 @@
 # In 3D the plate is the deck's cylinder (radius 0.1, length 0.75) laid along x: a rod
 # striking the cone's flank; the cone and the cylinder are solids of revolution about y.
 # The 3D resolution is this file's own choice (docs/choices.md, "Three dimensions"):
-# 30000 particles (spacing 0.086 cm, chosen for a run of under 30 minutes on 2 cores)
-# and 100 neighbours (h about 1.45 spacings) in place of the deck's 3000 particles and
-# 40 neighbours; a restart dump every 10 us, not 0.5 us (a dump of 30000 particles is
-# 20 MB).
+# 30000 particles (spacing 0.086 cm; about 55 minutes a run on 2 cores, from 40 us in
+# 10.8 minutes: more than the 30 aimed at) and 100 neighbours (h about 1.45 spacings)
+# in place of the deck's 3000 particles and 40 neighbours; a restart dump every 10 us,
+# not 0.5 us (a dump of 30000 particles is 20 MB).
 title: seed scene 3D, cone welded to cylinder (no disconnects)
 units: cgs
 dimension: 3
