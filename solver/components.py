@@ -3,8 +3,9 @@ dimensions with zeros.
 
 The pair loops hold every vector and tensor in scalars (registers), so that they
 allocate nothing; these loads give them one expression for 1, 2 and 3 dimensions. The
-padding adds exact zeros, so a 1D or 2D sum is the same to the last bit as one written
-for that dimension alone.
+loops use the padded zeros in no arithmetic (``0 * a`` is not 0 for every a, so LLVM
+could not drop it): every z term sits under a test of the dimension, a compile-time
+constant, so 1D and 2D machine code holds none of them.
 """
 
 from numba import njit

@@ -69,7 +69,7 @@ def correction_matrices(x, m, rho, h, kernel, lo, size, nc, start, order, hnear,
         ui = np.uint64(i)
         xi, yi, zi = vector(x, i, dim)
         hi = h[i]
-        M = np.zeros((3, 3))
+        mxx = mxy = myy = mxz = myz = mzz = 0.0
         reach = search_radius(xi, yi, zi, hi, lo, size, nc, hnear)
         block = rows_around(yi, zi, reach, lo, size, nc)
         for row in range(block[2]):
@@ -93,22 +93,22 @@ def correction_matrices(x, m, rho, h, kernel, lo, size, nc, start, order, hnear,
                 ih = 1.0 / hij
                 # (x_j - x_i)^a dW/dx_i^b = -dx^a (dW/dr / r) dx^b
                 f = -(m[j] / rho[j]) * kernel_dwq(kernel, r * ih, ih, dim) / r
-                M[0, 0] += f * dx * dx
-                M[0, 1] += f * dx * dy
-                M[1, 1] += f * dy * dy
+                mxx += f * dx * dx
+                mxy += f * dx * dy
+                myy += f * dy * dy
                 if dim > 2:
-                    M[0, 2] += f * dx * dz
-                    M[1, 2] += f * dy * dz
-                    M[2, 2] += f * dz * dz
+                    mxz += f * dx * dz
+                    myz += f * dy * dz
+                    mzz += f * dz * dz
         if dim == 1:
-            L[i, 0, 0] = 1.0 / max(M[0, 0], EIGEN_FLOOR)
+            L[i, 0, 0] = 1.0 / max(mxx, EIGEN_FLOOR)
         elif dim == 2:
-            lxx, lxy, lyy = _inverse_2x2(M[0, 0], M[0, 1], M[1, 1])
+            lxx, lxy, lyy = _inverse_2x2(mxx, mxy, myy)
             L[i, 0, 0] = lxx
             L[i, 0, 1] = lxy
             L[i, 1, 0] = lxy
             L[i, 1, 1] = lyy
         else:
-            M[1, 0], M[2, 0], M[2, 1] = M[0, 1], M[0, 2], M[1, 2]
-            _floored_inverse(M)
+            M = np.array([[mxx, mxy, mxz], [mxy, myy, myz], [mxz, myz, mzz]])
+            _floored_inverse(M)  # 3D only: the one allocation, for eigh
             L[i, :, :] = M
