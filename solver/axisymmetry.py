@@ -7,10 +7,12 @@ density. The pair sums are the planar ones of ``forces.py`` taken with the area 
 with ``2 pi r sigma`` in place of sigma (García-Senz, Relaño, Cabezón & Bravo 2009 for
 the hydrodynamics; Petschek & Libersky 1993 for the stress): then ``sigma/rho^2``
 becomes ``sigma / (eta rho)``, each pair term is antisymmetric in i and j as in the
-plane, and the axial momentum is conserved to round-off. What the plane lacks is added
-per particle (:func:`hoop_terms`): the hoop stress's radial force ``-sigma_tt / (rho r)``
-(with the pair sums' own measure of 1/r) and the viscous one, their work, and the hoop
-strain rate ``v_r / r`` in the continuity equation and in the deviator's trace.
+plane, and the axial momentum is conserved to round-off. The kinematics weigh each pair
+as the momentum equation does (``forces.py``), so that the strain rate is the one whose
+work the energy equation counts. What the plane lacks is added per particle
+(:func:`hoop_terms`): the hoop stress's radial force ``-sigma_tt / (rho r)`` and the
+viscous one, their work, and the hoop strain rate ``v_r / r`` in the continuity
+equation and in the deviator's trace, each with the pair sums' own measure of 1/r.
 ``S_tt = -(S_rr + S_zz)`` follows from the stored 2 x 2 block, as the plane-strain
 ``S_zz`` does.
 
@@ -69,35 +71,37 @@ class Mirror:
 
 
 @njit(cache=True, parallel=True)
-def hoop_terms(ring, deta, v, rho, p, S, damage, continuity, drho_planar, dv, de, drho, hoop):
+def hoop_terms(ring, hoop_sums, v, rho, p, S, damage, continuity, drho_planar, dv, de, drho,
+               hoop):
     """Add the hoop terms to the planar rates of each particle (in place).
 
-    ``ring`` is :func:`ring_factor`'s ``2 pi r``; ``deta`` the pair loop's SPH gradient
-    of eta along r and the radial force of i's share of the viscosity (``forces.py``).
-    The hoop force ``-sigma_tt / rho * (d eta/dr) / eta`` takes the SPH
-    ``(d eta/dr) / eta`` for 1/r: it is what the planar sum's radial force on a uniform
-    stress holds, so that a uniform stress is in equilibrium next to the axis too (with
-    the exact 1/r, the kernel's reach across the axis leaves a net outward force of the
-    order of P / (rho r) there). The viscous pressure's hoop force likewise cancels the
-    radial force of i's share of it (without it, a shock along the axis drives the
-    particles toward the axis, as a pressure without its hoop term would). Each hoop
-    force does work ``-a_r v_r``, which keeps the total energy conserved. The kinematics
-    take the exact ``1/r``: ``drho = rho/eta d eta/dt - rho v_r / r`` (with
-    ``continuity``; ``drho_planar`` is the pair loop's ``d eta/dt``) and ``hoop`` (a row
-    per particle with strength) receives ``v_r / r``. ``S`` (zero rows for a fluid) gives
+    ``ring`` is :func:`ring_factor`'s ``2 pi r``; ``hoop_sums`` the pair loop's SPH
+    ``eta (d eta/dr) / eta`` (difference form) and the radial force of i's share of the
+    viscosity (``forces.py``). The hoop force ``-sigma_tt / rho * g`` takes that SPH
+    ``g = (d eta/dr) / eta`` for 1/r: it is what the planar sum's radial force on a
+    uniform stress holds, so that a uniform stress is in equilibrium next to the axis
+    too (the kernel reaches across the axis, where eta has its kink; with the exact 1/r
+    the first column is pushed outward at about P / (rho r)). The hoop strain rate is
+    ``v_r g`` with the same g, so that the hoop force is the one the hoop strain's work
+    implies, and with the planar strain rate it sums to the SPH ``(1/eta) d(eta v_r)/dr``,
+    the divergence in cylindrical coordinates. The viscous pressure's hoop force cancels
+    the radial force of i's share of it (without it, a shock along the axis drives the
+    particles toward the axis). Each hoop force does work ``-a_r v_r``, which keeps the
+    total energy conserved. ``drho = rho/eta d eta/dt - rho v_r g`` (with
+    ``continuity``; ``drho_planar`` is the pair loop's ``d eta/dt``); ``hoop`` (a row per
+    particle with strength) receives ``v_r g``. ``S`` (zero rows for a fluid) gives
     ``S_tt``; a failed particle (``damage`` >= 1) counts with S = 0, as in the pair sums.
     """
     n = ring.shape[0]
     strength = S.shape[0] == n
     failure = damage.shape[0] == n
     for i in prange(n):
-        rate = v[i, 0] * 2.0 * np.pi / ring[i]
+        g = hoop_sums[i, 0] / (ring[i] * rho[i])  # the SPH (d eta/dr) / eta, for 1/r
+        rate = v[i, 0] * g
         s_tt = 0.0
         if strength and not (failure and damage[i] >= 1.0):
             s_tt = -(S[i, 0, 0] + S[i, 1, 1])
-        sig_tt = (s_tt - p[i]) / rho[i]  # sigma_tt / rho
-        geometric = deta[i, 0] / (ring[i] * rho[i])  # (d eta/dr) / eta of the pair sums
-        a_r = deta[i, 1] - sig_tt * geometric
+        a_r = hoop_sums[i, 1] - (s_tt - p[i]) / rho[i] * g
         dv[i, 0] += a_r
         de[i] -= a_r * v[i, 0]
         if continuity:

@@ -28,7 +28,7 @@ from .neighbours import row_range, rows_around, search_radius
 @njit(cache=True, parallel=True)
 def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kernel,
                alpha, beta, eps, lo, size, nc, start, order, hnear, coupling, astress,
-               dv, drho, de, grad, deta, nn, mumax, stats):
+               dv, drho, de, grad, hoop_sums, nn, mumax, stats):
     """Fill the rates of all particles. The inputs are in cell order (particles
     ``start[c]`` to ``start[c + 1] - 1`` lie in cell c; ``ordering.py`` puts them so); the
     rates of the a-th are written to row ``order[a]``, its row in the particles' own order
@@ -37,12 +37,20 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
     ``c`` is the bulk sound speed (for the viscosity). ``sig`` is ``sigma / rho^2`` per
     particle (N, dim, dim), or ``None`` for a fluid (the stress is ``-P I``). ``grad``
     (N, dim, dim or ``None``) receives ``G_i^ab = sum_j (m_j/rho_j) (v_j - v_i)^a
-    dW_ij/dx_i^b``. ``drho`` is written only when ``continuity``. ``deta`` (N, 2, or
-    ``None``) is for axisymmetric runs (``axisymmetry.py``): it receives
-    ``sum_j m_j dW_ij/dx_i``, the SPH gradient of the density along x, and
+    dW_ij/dx_i^b``. ``drho`` is written only when ``continuity``. ``hoop_sums`` (N, 2, or
+    ``None``) is for axisymmetric runs (``axisymmetry.py``), where ``rho`` is the area
+    density eta: it receives ``sum_j m_j (1 - rho_i/rho_j) dW_ij/dx_i``, eta_i times the
+    SPH (d eta/dx)/eta in difference form (no free-surface term), and
     ``sum_j m_j q_ij/(2 rho_i) dW_ij/dx_i``, the radial force of i's share of the
     viscosity, whose viscous pressure there takes the mean of ``1/rho``
-    (``q_ij (1/rho_i + 1/rho_j) / 2``) so that each share is one particle's.
+    (``q_ij (1/rho_i + 1/rho_j) / 2``) so that each share is one particle's. The
+    kinematics (``grad``, ``drho``) are the plane's, with the areas ``m_j / rho_j``, and
+    the stress terms their work partners: ``sig_i rho_i / rho_j + sig_j rho_j / rho_i``
+    (``sigma_i / (rho_i eta_j) + sigma_j / (rho_j eta_i)``) in the force and
+    ``sig_i rho_i / rho_j`` in i's work, so that the forces are those the stored energy
+    implies (with ``sig_i + sig_j`` the strain rate whose work the energy equation counted
+    would weigh ``v_j - v_i`` with ``m_j / eta_i``, which next to the axis is not the
+    density's: docs/choices.md, "Axisymmetric runs").
     ``stats[i, b]`` (read only with ``group``) counts i's neighbours in group b: all, in
     tension, cut (w = 0), partial (w != 0, 1). ``R`` is the artificial stress of
     ``artificial_stress.py`` and ``astress = (n, 1 / w_dp)`` its exponent and the
@@ -146,12 +154,12 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
                     dvz = vzi - vzj
                     vdotx += dvz * dz
                 pij = 0.0
-                side = 0.0  # i's share of pij (axisymmetric runs: see ``deta``)
+                side = 0.0  # i's share of pij (axisymmetric runs: see ``hoop_sums``)
                 if vdotx < 0.0:
                     mu = hij * vdotx / (r2 + eps * hij * hij)
                     cbar = 0.5 * (ci + c[j])
                     visc = -alpha * cbar * mu + beta * mu * mu
-                    if deta is None:
+                    if hoop_sums is None:
                         pij = visc / (0.5 * (rhoi + rho[j]))
                     else:
                         side = 0.5 * visc / rhoi
@@ -185,17 +193,25 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
                                 stats[o, gj, CUT] += 1
                             elif w != 1.0:
                                 stats[o, gj, PARTIAL] += 1
+                ratio = 1.0  # axisymmetry: rho_i / rho_j, see ``hoop_sums``
+                if hoop_sums is not None:
+                    ratio = rhoi / rho[j]
                 if sig is not None:
                     sxxj, sxyj, sxzj, syyj, syzj, szzj = symmetric(sig, j, dim)
-                    sxx = sxxi + sxxj
-                    sxy = sxyi + sxyj
-                    syy = syyi + syyj
+                    if hoop_sums is not None:
+                        sxx = sxxi * ratio + sxxj / ratio
+                        sxy = sxyi * ratio + sxyj / ratio
+                        syy = syyi * ratio + syyj / ratio
+                    else:
+                        sxx = sxxi + sxxj
+                        sxy = sxyi + sxyj
+                        syy = syyi + syyj
                     sxz = sxzi + sxzj
                     syz = syzi + syzj
                     szz = szzi + szzj
                 else:
                     rhoj = rho[j]
-                    sxx = sxxi - p[j] / (rhoj * rhoj)
+                    sxx = sxxi * ratio - p[j] / (rhoj * rhoj) / ratio
                     sxy = sxz = syz = 0.0
                     syy = szz = sxx
                 rxx = rxy = rxz = ryy = ryz = rzz = 0.0
@@ -239,19 +255,20 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
                         az += mj * (sxz * gx + syz * gy + (szz - pij) * gz)
                 ax += fx
                 ay += fy
-                if deta is not None:
-                    er += m[j] * gx
+                if hoop_sums is not None:
+                    er += m[j] * (1.0 - rhoi / rho[j]) * gx
                     eq += mk * side * gx
                 vg = dvx * gx + dvy * gy
                 if three_d:
                     vg += dvz * gz
                 qvisc += mk * pij * vg
                 vj = mk / rho[j]
+                mt = mj * ratio  # the energy's weight: i's stress over its strain rate's
                 if sig is not None or grad is not None:
-                    txx += mj * dvx * gx
-                    txy += mj * dvx * gy
-                    tyx += mj * dvy * gx
-                    tyy += mj * dvy * gy
+                    txx += mt * dvx * gx
+                    txy += mt * dvx * gy
+                    tyx += mt * dvy * gx
+                    tyy += mt * dvy * gy
                     gxx -= vj * dvx * gx
                     gxy -= vj * dvx * gy
                     gyx -= vj * dvy * gx
@@ -268,7 +285,7 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
                         gzy -= vj * dvz * gy
                         gzz -= vj * dvz * gz
                 else:  # a fluid needs only the traces, held in txx and gxx
-                    txx += mj * vg
+                    txx += mt * vg
                     gxx -= vj * vg
         dv[o, 0] = ax
         if two_d:
@@ -299,9 +316,9 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
                 grad[o, 2, 0] = gzx
                 grad[o, 2, 1] = gzy
                 grad[o, 2, 2] = gzz
-        if deta is not None:
-            deta[o, 0] = er
-            deta[o, 1] = eq
+        if hoop_sums is not None:
+            hoop_sums[o, 0] = er
+            hoop_sums[o, 1] = eq
         nn[o] = count
         mumax[o] = mmax
 

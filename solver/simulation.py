@@ -127,7 +127,7 @@ class Rates(NamedTuple):
     drho: np.ndarray
     de: np.ndarray
     grad: np.ndarray | None
-    deta: np.ndarray | None
+    hoop_sums: np.ndarray | None
     nn: np.ndarray
     mumax: np.ndarray
     stats: np.ndarray
@@ -322,14 +322,14 @@ class Simulation:
                           view["c"], view["sig"], view["R"], L, view["group"], view["damage"],
                           not num.sum_density, num.kernel, num.alpha, num.beta, num.eps,
                           *cells, self.coupling, self.astress, out.dv, out.drho, out.de,
-                          out.grad, out.deta, out.nn, out.mumax, out.stats)
+                          out.grad, out.hoop_sums, out.nn, out.mumax, out.stats)
         if mirror is None:
             return
         real = len(s.m)
         for name, a in zip(Rates._fields, out):
-            if name not in ("drho", "deta") and a is not None and a.shape[0]:
+            if name not in ("drho", "hoop_sums") and a is not None and a.shape[0]:
                 getattr(s, name)[...] = a[:real]
-        axisymmetry.hoop_terms(self._ring, out.deta[:real], s.v, s.rho, s.p, s.S, s.damage,
+        axisymmetry.hoop_terms(self._ring, out.hoop_sums[:real], s.v, s.rho, s.p, s.S, s.damage,
                                not num.sum_density, out.drho[:real], s.dv, s.de, s.drho,
                                self._hoop)
 

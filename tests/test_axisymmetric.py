@@ -6,6 +6,8 @@ answer is in test_planar.py, the deck import in test_sphinx.py.
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
+from scipy.special import j0, j1
 
 import sphstudy
 from solver import axisymmetry
@@ -59,6 +61,51 @@ def test_a_uniform_stress_is_in_equilibrium_up_to_the_axis():
     assert (s.x[inside, 0] < scene.spacing).sum() >= 4  # the column next to the axis
     scale = s.p.max() / (s.rho.max() * scene.spacing)
     assert s.p.min() > 1e9 and np.abs(s.dv[inside]).max() <= 1e-12 * scale
+
+
+def test_a_cylinder_breathes_at_its_exact_radial_frequency():
+    """A long elastic cylinder (radius 20 spacings) started in its fundamental radial
+    mode, v_r = V J1(k r) with (lambda + 2G) kR J0(kR) = 2G J1(kR) (the plane-strain
+    breathing of a free solid cylinder), at rest in stress: on the part its ends have
+    not yet reached, the mode's amplitude must follow V cos(omega t). It crosses zero
+    at T/4 to 2 % and reaches -V at T/2 to 3 %; the hoop force, the hoop strain and the
+    free surface are all in that frequency. (Measured: T/4 late by 3.4 %, 0.8 % and
+    0.05 % at 10, 20 and 40 spacings; the formulation of the previous release, whose
+    hoop force also cancelled half the free surface's traction, was 25 % late.)"""
+    radius, half = 0.4, 0.8
+    spec = sphstudy.parse_spec(tiny_spec(
+        geometry="axisymmetric", particles={"spacing": 0.02},
+        regions={"flyer": {"shape": {"lower": [0.0, -half], "upper": [radius, 0.0]},
+                           "velocity": [0.0, 0.0]},
+                 "target": {"shape": {"lower": [0.0, 0.0], "upper": [radius, half]}}}))
+    scene = build_scene(spec)
+    s = scene.state
+    rho = spec.regions["target"].density
+    lam = rho * spec.materials.eos["al"].c0 ** 2 - 2.0 * G / 3.0
+    kr = brentq(lambda q: (lam + 2.0 * G) * q * j0(q) - 2.0 * G * j1(q), 1.0, 3.0)
+    k = kr / radius
+    period = 2.0 * np.pi / (k * np.sqrt((lam + 2.0 * G) / rho))
+    s.v[:, 0] = 1.0e2 * j1(k * s.x[:, 0])  # 1 m/s: elastic, linear
+    sim = Simulation(s, scene.table, scene.numerics, scene.coupling)
+    sim.initialise()
+    mid = np.abs(s.x[:, 1]) < 0.15  # the ends' release reaches it after 1.0 us = 0.56 T
+    shape = s.m[mid] * j1(k * s.x[mid, 0])
+
+    def amplitude():
+        return (shape * s.v[mid, 0]).sum() / (shape * j1(k * s.x[mid, 0])).sum()
+
+    v0 = amplitude()
+    t, a = [0.0], [1.0]
+    while s.t < 0.52 * period:
+        sim.step()
+        assert sim.status is None, sim.status
+        t.append(s.t)
+        a.append(amplitude() / v0)
+    t, a = np.array(t), np.array(a)
+    i = np.nonzero(a < 0.0)[0][0]
+    zero = t[i - 1] + (t[i] - t[i - 1]) * a[i - 1] / (a[i - 1] - a[i])
+    assert zero == pytest.approx(0.25 * period, rel=0.02)
+    assert a.min() == pytest.approx(-1.0, abs=0.03)
 
 
 def test_mirror_images_and_reflection_turn_the_radial_parts():
