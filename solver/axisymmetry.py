@@ -5,14 +5,15 @@ A particle stands for a ring; ``m`` is the ring's mass and ``rho`` the ordinary 
 density. The pair sums are the planar ones of ``forces.py`` taken with the area density
 ``eta = 2 pi r rho`` (mass per unit area of the r-z half plane) in place of rho, and
 with ``2 pi r sigma`` in place of sigma (García-Senz, Relaño, Cabezón & Bravo 2009 for
-the hydrodynamics; Petschek & Libersky 1993 for the stress): then ``sigma/rho^2``
-becomes ``sigma / (eta rho)``, each pair term is antisymmetric in i and j as in the
-plane, and the axial momentum is conserved to round-off. The kinematics weigh each pair
-as the momentum equation does (``forces.py``), so that the strain rate is the one whose
-work the energy equation counts. What the plane lacks is added per particle
-(:func:`hoop_terms`): the hoop stress's radial force ``-sigma_tt / (rho r)`` and the
-viscous one, their work, and the hoop strain rate ``v_r / r`` in the continuity
-equation and in the deviator's trace, each with the pair sums' own measure of 1/r.
+the hydrodynamics; Petschek & Libersky 1993 for the stress). The kinematics are the
+plane's, with the areas ``m / eta``, and the stress terms of the force
+(``sigma_i / (rho_i eta_j) + sigma_j / (rho_j eta_i)``) and of the energy are their work
+partners, so that no pair pumps energy; each pair term is antisymmetric in i and j as
+in the plane, and the axial momentum is conserved to round-off. What the plane lacks is
+added per particle (:func:`hoop_terms`): the hoop stress's radial force
+``-sigma_tt / (rho r)`` and the viscous one, their work, and the hoop strain rate
+``v_r / r`` in the continuity equation and in the deviator's trace, each with the pair
+sums' own measure of 1/r.
 ``S_tt = -(S_rr + S_zz)`` follows from the stored 2 x 2 block, as the plane-strain
 ``S_zz`` does.
 
@@ -75,9 +76,9 @@ def hoop_terms(ring, hoop_sums, v, rho, p, S, damage, continuity, drho_planar, d
                hoop):
     """Add the hoop terms to the planar rates of each particle (in place).
 
-    ``ring`` is :func:`ring_factor`'s ``2 pi r``; ``hoop_sums`` the pair loop's SPH
-    ``eta (d eta/dr) / eta`` (difference form) and the radial force of i's share of the
-    viscosity (``forces.py``). The hoop force ``-sigma_tt / rho * g`` takes that SPH
+    ``ring`` is :func:`ring_factor`'s ``2 pi r``; ``hoop_sums`` the pair loop's eta
+    times the SPH ``(d eta/dr) / eta`` (difference form) and the radial force of i's
+    share of the viscosity (``forces.py``). The hoop force ``-sigma_tt / rho * g`` takes that SPH
     ``g = (d eta/dr) / eta`` for 1/r: it is what the planar sum's radial force on a
     uniform stress holds, so that a uniform stress is in equilibrium next to the axis
     too (the kernel reaches across the axis, where eta has its kink; with the exact 1/r
