@@ -256,7 +256,7 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
                 ax += fx
                 ay += fy
                 if hoop_sums is not None:
-                    er += m[j] * (1.0 - rhoi / rho[j]) * gx
+                    er += m[j] * (1.0 - ratio) * gx
                     eq += mk * side * gx
                 vg = dvx * gx + dvy * gy
                 if three_d:
