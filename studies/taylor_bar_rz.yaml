@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../schemas/run_spec.schema.json
-# A Taylor bar, axisymmetric: the copper bar of Wilkins & Guinan (1973; the NAFEMS and
-# Ansys benchmark: length 3.24 cm, radius 0.32 cm, 227 m/s onto a rigid wall) with
+# A Taylor bar, axisymmetric: the classic copper benchmark bar (as in Ansys's
+# verification manual: length 3.24 cm, radius 0.32 cm, 227 m/s onto a rigid wall) with
 # elastic-perfectly-plastic copper (E 117 GPa, nu 0.35, Y 0.4 GPa, no hardening). The
 # rigid frictionless wall is the symmetry plane of two bars meeting head on, in two
 # groups that carry no tension across it (factor 0). Taylor's (1948) rigid-plastic
