@@ -7,14 +7,8 @@ first use, so that reading specs, studies and results never loads the numba solv
 
 __version__ = "0.1.0"
 
+from .lazy import exports  # noqa: E402
 from .spec import SpecError, load_spec, parse_spec  # noqa: E402
 
 __all__ = ["SpecError", "load_spec", "parse_spec", "run", "__version__"]
-
-
-def __getattr__(name):
-    if name == "run":
-        from .runner import run
-
-        return run
-    raise AttributeError(f"module 'sphstudy' has no attribute {name!r}")
+__getattr__, __dir__ = exports(__name__, {"run": ".runner.loop"})

@@ -40,9 +40,6 @@ from . import signals
 from .io.atomic import WriteError, write_text
 from .io.export import ExportFormat
 from .io.sphinx import import_file, render_spec_yaml
-from .runner import partial_path, restart_path, run as run_spec
-from .runner.scene import build_scene
-from .schema import write_schemas
 from .spec import SpecError, load_spec
 from .spec.loading import file_kind, load_yaml, read_text
 
@@ -142,6 +139,8 @@ def _fail(exc, path):
 
 def _load(path):
     """Load and fully check a spec (particles included), or exit 1 with the problems."""
+    from .runner.scene import build_scene  # the solver (numba): only where particles are built
+
     try:
         spec = load_spec(path)
         scene = build_scene(spec)
@@ -173,6 +172,7 @@ def _particles(scene):
 
 
 def _validate_study(path):
+    from .runner.scene import build_scene
     from .study import MAX_CASES, load_study
 
     try:
@@ -220,6 +220,9 @@ def run(
 ):
     """Run a spec and write one netCDF4 result file (streamed to OUTPUT.part, renamed
     when the run ends)."""
+    from .runner.loop import partial_path, run_to_file
+    from .runner.restart import restart_path
+
     s, _ = _load(spec)
     resuming = resume and restart_path(output).exists()  # continues the unfinished output
     if output.exists() and not overwrite and not resuming:
@@ -244,7 +247,7 @@ def run(
     with progress:
         task = progress.add_task("run", total=s.control.max_time, t=0.0, step=0, rate=0.0)
         try:
-            tree = run_spec(s, output, resume=resume, overwrite=overwrite, progress=report,
+            a = run_to_file(s, output, resume=resume, overwrite=overwrite, progress=report,
                             command=["sphstudy", *sys.argv[1:]])
         except KeyboardInterrupt as exc:
             err.print(f"{_stopped(exc)}; resume with --resume (unfinished result "
@@ -257,8 +260,6 @@ def run(
             raise typer.Exit(EXIT_WRITE)
         except SpecError as exc:
             _fail(exc, spec)
-    with tree:
-        a = dict(tree.attrs)
     for line in filter(None, str(a.get("warnings", "")).split("\n")):
         _warn(f"{output}: {line}")
     msg = (f"{output}: {a['status']} at t = {a['end_time']:.6g} after {a['steps']} steps, "
@@ -273,6 +274,8 @@ def run(
 def schema(directory: Path = typer.Option(Path("schemas"), "-d", "--directory",
                                           help="Where to write the JSON Schema files.")):
     """Write the JSON Schema of run specs (for editors and validation)."""
+    from .schema import write_schemas
+
     for path in write_schemas(directory):
         typer.echo(str(path))
 

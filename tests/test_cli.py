@@ -466,12 +466,12 @@ def test_validate_the_disconnect_factor_study(cli):
 
 
 def test_a_bug_is_one_line_and_exit_70_not_a_traceback(spec_file, cli, monkeypatch):
-    import sphstudy.cli
+    import sphstudy.runner.scene
 
     def broken(spec):
         return 1 / 0
 
-    monkeypatch.setattr(sphstudy.cli, "build_scene", broken)
+    monkeypatch.setattr(sphstudy.runner.scene, "build_scene", broken)
     result = cli("validate", spec_file(tiny_spec()))
     assert result.exit_code == 70
     assert result.output.startswith("error: internal error (ZeroDivisionError: division by zero)")

@@ -1,5 +1,5 @@
 """The architecture holds: no import cycles, reading results never loads numba, the
-solver takes arrays only, every output variable's computation exists, and the
+command line's start-up loads only what a command needs, the solver takes arrays only, every output variable's computation exists, and the
 repository cites nothing outside itself."""
 
 import ast
@@ -8,9 +8,11 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
 
 from solver import derived
 from sphstudy.variables import PARTICLE, SELECTABLE
+from tiny_specs import put, tiny_spec
 
 REPO = Path(__file__).resolve().parents[1]
 PACKAGES = ("sphstudy", "solver")
@@ -76,6 +78,22 @@ def test_no_import_cycles():
 def test_reading_specs_results_and_reports_never_loads_numba(module):
     code = f"import sys, {module}; sys.exit('numba' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
+@pytest.mark.parametrize("args", [["--help"], ["validate", "{spec}"],
+                                  ["run", "{spec}", "-o", "{out}", "-q"]])
+def test_help_validate_and_run_load_neither_dask_nor_matplotlib(args, tmp_path):
+    """Start-up: they need neither (nor xarray, whose reading of a file loads dask)."""
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text(yaml.safe_dump(put(tiny_spec(), "control.max_steps", 1)), encoding="utf-8")
+    argv = [a.format(spec=spec, out=tmp_path / "r.nc") for a in args]
+    code = (f"import sys; sys.argv = ['sphstudy', *{argv!r}]\n"
+            "from sphstudy.cli import app\n"
+            "try:\n    app()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
+            "heavy = {m.split('.')[0] for m in sys.modules} & {'dask', 'matplotlib', 'xarray'}\n"
+            "sys.exit(' '.join(sorted(heavy)) or None)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
 
 
 def test_solver_takes_arrays_not_specs():

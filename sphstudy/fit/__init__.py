@@ -1,9 +1,9 @@
 """Fits of one or two run-spec fields to a reference run or a measured time series: the
 fit spec, its checks, the search over a study case store, ``fit.nc`` and the report."""
 
-from .dataset import open_fit
-from .load import Fit, load_fit, parse_fit
-from .session import FitOutcome, run_fit
-from .spec import FitSpec
+from ..lazy import exports
 
 __all__ = ["Fit", "FitOutcome", "FitSpec", "load_fit", "open_fit", "parse_fit", "run_fit"]
+__getattr__, __dir__ = exports(__name__, {
+    "open_fit": ".dataset", "Fit": ".load", "load_fit": ".load", "parse_fit": ".load",
+    "FitOutcome": ".session", "run_fit": ".session", "FitSpec": ".spec"})

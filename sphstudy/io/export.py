@@ -46,12 +46,14 @@ import xml.etree.ElementTree as ET
 from contextlib import suppress
 from enum import Enum
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 
 from .atomic import WriteError
+
+if TYPE_CHECKING:  # the CLI imports this module for ExportFormat alone
+    import xarray as xr
 
 __all__ = ["ExportFormat", "ExportRefused", "NotAResult", "check_output", "default_output",
            "export", "open_result", "per_particle_variables", "point_data", "points",
@@ -86,6 +88,8 @@ class ExportRefused(ValueError):
 def open_result(path: str | Path) -> xr.DataTree:
     """Open result file ``path`` (lazily; the caller closes it). A file that netCDF cannot
     read or that holds no snapshots is a :class:`NotAResult`."""
+    import xarray as xr
+
     try:
         tree = xr.open_datatree(path)
     except (OSError, ValueError) as exc:  # not netCDF (or HDF5), or not what xarray reads

@@ -18,7 +18,6 @@ from dataclasses import dataclass, field
 from math import ceil, floor
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 #: The shape kind of a weld layer, which claims no lattice point in :func:`fill`.
 LAYER = "layer"
@@ -210,6 +209,8 @@ def layer_points(points, owner, a, b, rows, spacing):
     ``owner`` as given, so that the layer is centred on the interface; ``touches`` says
     whether some point of ``a`` is within one spacing of ``b`` (else the layer is empty).
     """
+    from scipy.spatial import cKDTree  # 0.3 s to import: only for scenes with weld layers
+
     in_a, in_b = np.nonzero(owner == a)[0], np.nonzero(owner == b)[0]
     to_b = cKDTree(points[in_b]).query(points[in_a])[0]
     to_a = cKDTree(points[in_a]).query(points[in_b])[0]

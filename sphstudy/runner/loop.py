@@ -19,13 +19,11 @@ import time
 from pathlib import Path
 
 import numpy as np
-import xarray as xr
 
 from solver import Simulation
 
 from .. import signals
 from ..io.atomic import WriteError
-from ..verify import measures as verification
 from ..verify.stability import StabilityMonitor
 from .output import ResultFile
 from .recorders import Recorders
@@ -148,9 +146,12 @@ def _run(spec, path, restart, saved, progress, command):
             **monitor.summary(sim),
         }
         if spec.verification is not None:
+            from ..verify import measures as verification  # scipy: only where asked for
+
             summary.update(verification.errors(spec, scene, s) if summary["status"] == "completed"
                            else dict.fromkeys(verification.MEASURES, np.nan))
         results.finish(summary, command)
+        return summary
     finally:
         results.close()  # an unfinished run's file ends at its last sample
 
@@ -162,33 +163,46 @@ def partial_path(output):
 
 
 def run(spec, output=None, *, resume=False, overwrite=False, progress=None, command=None):
-    """Run ``spec``, streaming the result to :func:`partial_path` of ``output``
-    (netCDF4), renamed to ``output`` at the end; return the result tree.
+    """Run ``spec`` as :func:`run_to_file` does and return the result tree.
 
     With ``output``, the tree is ``xr.open_datatree(output)``: lazy, holding the file open
     until closed (``with run(...) as tree``). Without, the run streams into a temporary
     file and the tree is loaded into memory; no restart dumps are written.
-    ``progress(state, max_time)`` is called after every step. An existing ``output`` is
-    refused unless ``overwrite`` (it is replaced when the run ends) or ``resume`` finds
-    the restart dump (see :func:`restart_path`): the run continues that dump and the
-    unfinished file beside it.
     """
+    import xarray as xr  # for the tree only: a run streams through netCDF4
+
     if output is None:
         with tempfile.TemporaryDirectory(prefix="sphstudy-") as tmp:
             path = Path(tmp) / "result.nc"
             _run(spec, path, Restart(None, None, None), None, progress, command)
             with xr.open_datatree(path) as tree:
                 return tree.load()
+    run_to_file(spec, output, resume=resume, overwrite=overwrite, progress=progress,
+                command=command)
+    return xr.open_datatree(output)
+
+
+def run_to_file(spec, output, *, resume=False, overwrite=False, progress=None, command=None):
+    """Run ``spec``, streaming the result to :func:`partial_path` of ``output``
+    (netCDF4), renamed to ``output`` at the end; return the result's summary attributes
+    (``status``, ``reason``, ``steps``, ``end_time``, ``wall_time``, ...), so that a
+    caller that needs no more loads no xarray (and no dask).
+
+    ``progress(state, max_time)`` is called after every step. An existing ``output`` is
+    refused unless ``overwrite`` (it is replaced when the run ends) or ``resume`` finds
+    the restart dump (see :func:`restart_path`): the run continues that dump and the
+    unfinished file beside it.
+    """
     output = Path(output)
     restart = Restart(output, spec.output.restart.interval, spec.to_json())
     saved = restart.load() if resume and restart.path.exists() else None
     if saved is None and output.exists() and not overwrite:
         raise FileExistsError(f"{output} exists; pass overwrite=True (--overwrite) to replace it")
     partial = partial_path(output)
-    _run(spec, partial, restart, saved, progress, command)
+    summary = _run(spec, partial, restart, saved, progress, command)
     try:
         os.replace(partial, output)
     except OSError as exc:
         raise WriteError(output, exc) from exc
     restart.path.unlink(missing_ok=True)
-    return xr.open_datatree(output)
+    return summary
