@@ -1,38 +1,69 @@
-"""The SPH pair sums of docs/model.md section 2, in gather form.
+"""The SPH pair sums of docs/model.md section 2, each neighbour pair computed once.
 
-One parallel pass over particles ``i`` visits each neighbour ``j`` and accumulates, for
-``i`` only (no write races): the momentum rate, the energy rate, the velocity gradient
-(from which the continuity rate, the strain rate and the spin follow), the neighbour
-count and the largest viscous ``|mu_ij|`` (for the time step). Every pair term is
-antisymmetric (momentum) or symmetric (the rest) in i and j, so the sums conserve mass,
-momentum and energy to round-off.
+The particles, in cell order, are split into one chunk of consecutive particles per
+accumulator (``acc``, one per thread). A chunk visits, for each of its particles i, the
+neighbours j that come after i in cell order, computes the pair's terms once and adds
+them to the rows of both i and j in its own accumulator: Newton's third law, as
+molecular dynamics codes use half neighbour lists. No two threads write the same memory,
+and a second pass sums each particle's rows over the chunks in chunk order, so the rates
+are deterministic for a given number of chunks (threads); they differ between thread
+counts at round-off. The sums are: the momentum rate, the
+energy rate, the velocity gradient (from which the continuity rate, the strain rate and
+the spin follow), the neighbour count and the largest viscous ``|mu_ij|`` (for the time
+step). Every pair term is antisymmetric (momentum) or symmetric (the rest) in i and j, so
+the sums conserve mass, momentum and energy to round-off.
 
-Every pair term is multiplied by the pair weight ``w_ij`` of ``coupling.py`` (through
-``m_j w_ij``); with ``stress_only`` a weight outside [0, 1] multiplies only the stress
-force and its work, and the other terms take it held in [0, 1] (docs/model.md section
-5). Vectors and tensors are held in scalars padded to three dimensions
-(``components.py``), so the loop allocates nothing and serves 1, 2 and 3 dimensions.
-Physics a scene does not use arrives as ``None`` and is compiled out (docs/choices.md,
-"Neighbour search and memory locality").
+Every pair term is multiplied by the pair weight ``w_ij`` of ``coupling.py``; with
+``stress_only`` a weight outside [0, 1] multiplies only the stress force and its work,
+and the other terms take it held in [0, 1] (docs/model.md section 5). Vectors and
+tensors are held in scalars padded to three dimensions (``components.py``), so the loop
+allocates nothing and serves 1, 2 and 3 dimensions. Physics a scene does not use arrives
+as ``None`` and is compiled out (docs/choices.md, "Neighbour search and memory locality").
+Both loops let LLVM fuse multiplies and adds (``fastmath={"contract"}``, 8 % of the pair
+pass; it assumes nothing of NaN or infinity, which the stability checks need), so that
+they decide ``r < 2 h_ij`` with the same roundings: on a lattice whose neighbours lie
+exactly at the support's edge, a fused ``r^2`` and an unfused one can disagree there.
 """
 
 import numpy as np
 from numba import njit, prange
 
-from .coupling import CROSS, CUT, PARTIAL, TENSION, clipped, in_tension, pair_weight
+from .coupling import CROSS, CUT, NSTATS, PARTIAL, TENSION, clipped, in_tension, pair_weight
 from .kernels import SUPPORT, kernel_dwq, kernel_w, kernel_wq
 from .components import symmetric, vector
 from .neighbours import row_range, rows_around, search_radius
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, inline="always")  # inlined: the pair loop's columns fold to constants
+def columns(dim, tensor, hoop, ngroups):
+    """The columns of an accumulator row of ``pair_rates``: the momentum rate (``dim``),
+    the energy rate, the velocity gradient (``dim`` x ``dim`` row by row with ``tensor``,
+    else its trace alone), the two hoop sums (with ``hoop``), the neighbour count, the
+    largest ``|mu|`` and the pair counts of each other group (``NSTATS`` each); as the
+    first column of each and the row's width."""
+    energy = dim
+    gradient = energy + 1
+    hoop_sums = gradient + (dim * dim if tensor else 1)
+    count = hoop_sums + (2 if hoop else 0)
+    mu = count + 1
+    stats = mu + 1
+    return 0, energy, gradient, hoop_sums, count, mu, stats, stats + NSTATS * ngroups
+
+
+@njit(cache=True, inline="always")
+def _chunk(t, nchunks, n):
+    """The particles ``[first, end)`` of chunk t."""
+    return t * n // nchunks, (t + 1) * n // nchunks
+
+
+@njit(cache=True, parallel=True, fastmath={"contract"})
 def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kernel,
                alpha, beta, eps, lo, size, nc, start, order, hnear, coupling, astress,
-               dv, drho, de, grad, hoop_sums, nn, mumax, stats):
+               acc, dv, drho, de, grad, hoop_sums, nn, mumax, stats):
     """Fill the rates of all particles. The inputs are in cell order (particles
     ``start[c]`` to ``start[c + 1] - 1`` lie in cell c; ``ordering.py`` puts them so); the
-    rates of the a-th are written to row ``order[a]``, its row in the particles' own order
-    (a permutation: each iteration writes rows no other does).
+    rates of the a-th are written to row ``order[a]``, its row in the particles' own order.
+    ``acc`` (chunks, N, width of ``columns``) is the chunks' accumulators.
 
     ``c`` is the bulk sound speed (for the viscosity). ``sig`` is ``sigma / rho^2`` per
     particle (N, dim, dim), or ``None`` for a fluid (the stress is ``-P I``). ``grad``
@@ -62,272 +93,342 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
     dim = len(nc)  # a compile-time constant: the branches on it fold away
     two_d = dim > 1
     three_d = dim > 2
+    tensor = sig is not None or grad is not None
     weights, objects, criterion = coupling.weights, coupling.objects, coupling.criterion
     stress_only = coupling.stress_only
     an, iw_dp = astress
-    for i in prange(n):
-        o = order[i]
-        ui = np.uint64(i)
-        gi = -1
-        if group is not None:
-            gi = group[i]
-            stats[o, :, :] = 0
-        xi, yi, zi = vector(x, i, dim)
-        vxi, vyi, vzi = vector(v, i, dim)
-        hi = h[i]
-        rhoi = rho[i]
-        ci = c[i]
-        if sig is not None:
-            sxxi, sxyi, sxzi, syyi, syzi, szzi = symmetric(sig, i, dim)
-        else:
-            sxxi = -p[i] / (rhoi * rhoi)
-            sxyi = sxzi = syzi = 0.0
-            syyi = szzi = sxxi
-        if R is not None:
-            rxxi, rxyi, rxzi, ryyi, ryzi, rzzi = symmetric(R, i, dim)
-        if L is not None:
-            lxxi, lxyi, lxzi, lyyi, lyzi, lzzi = symmetric(L, i, dim)
-        ax = ay = az = 0.0
-        txx = txy = txz = tyx = tyy = tyz = tzx = tzy = tzz = 0.0
-        gxx = gxy = gxz = gyx = gyy = gyz = gzx = gzy = gzz = 0.0
-        qvisc = 0.0
-        qrep = 0.0
-        er = eq = 0.0
-        count = 0
-        mmax = 0.0
-        reach = search_radius(xi, yi, zi, hi, lo, size, nc, hnear)
-        block = rows_around(yi, zi, reach, lo, size, nc)
-        for row in range(block[2]):
-            first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
-            # j unsigned: numba then drops the negative-index wraparound from each load
-            for j in range(np.uint64(first), np.uint64(end)):
-                if j == ui:
-                    continue
-                # z terms only under ``three_d``: 0 * a is not 0 for every a, so padding
-                # with zeros would leave their arithmetic in the 1D and 2D code
-                xj, yj, zj = vector(x, j, dim)
-                dx = xi - xj
-                dy = yi - yj
-                r2 = dx * dx + dy * dy
-                dz = 0.0
-                if three_d:
-                    dz = zi - zj
-                    r2 += dz * dz
-                hij = 0.5 * (hi + h[j])
-                rs = SUPPORT * hij
-                if r2 >= rs * rs:
-                    continue
-                count += 1
-                if r2 == 0.0:
-                    continue  # coincident pair: the gradient vanishes by symmetry
-                r = np.sqrt(r2)
-                ih = 1.0 / hij
-                q = r * ih
-                fac = kernel_dwq(kernel, q, ih, dim) / r
-                gx = fac * dx
-                gy = fac * dy
-                gz = fac * dz if three_d else 0.0
-                if L is not None:  # symmetric in i and j: G_ij stays antisymmetric
-                    lxxj, lxyj, lxzj, lyyj, lyzj, lzzj = symmetric(L, j, dim)
-                    lxx = 0.5 * (lxxi + lxxj)
+    nchunks = acc.shape[0]
+    ngroups = stats.shape[1] if group is not None else 0
+    A, E, G, HS, NN, MU, ST, width = columns(dim, tensor, hoop_sums is not None, ngroups)
+    for t in prange(nchunks):
+        begin, end_i = _chunk(t, nchunks, n)
+        buf = acc[t]
+        for a in range(begin, n):  # rows before ``begin`` this chunk never writes
+            for k in range(width):
+                buf[a, k] = 0.0
+        for i in range(begin, end_i):
+            gi = -1
+            if group is not None:
+                gi = group[i]
+            xi, yi, zi = vector(x, i, dim)
+            vxi, vyi, vzi = vector(v, i, dim)
+            hi = h[i]
+            rhoi = rho[i]
+            ci = c[i]
+            mi = m[i]
+            areai = mi / rhoi  # i's area (volume) in j's kinematics
+            if sig is not None:
+                sxxi, sxyi, sxzi, syyi, syzi, szzi = symmetric(sig, i, dim)
+            else:
+                sxxi = -p[i] / (rhoi * rhoi)
+                sxyi = sxzi = syzi = 0.0
+                syyi = szzi = sxxi
+            if R is not None:
+                rxxi, rxyi, rxzi, ryyi, ryzi, rzzi = symmetric(R, i, dim)
+            if L is not None:
+                lxxi, lxyi, lxzi, lyyi, lyzi, lzzi = symmetric(L, i, dim)
+            ax = ay = az = 0.0
+            dei = 0.0
+            gxx = gxy = gxz = gyx = gyy = gyz = gzx = gzy = gzz = 0.0
+            er = eq = 0.0
+            count = 0
+            mmax = 0.0
+            reach = search_radius(xi, yi, zi, hi, lo, size, nc, hnear)
+            block = rows_around(yi, zi, reach, lo, size, nc)
+            for row in range(block[2]):
+                first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
+                # j unsigned: numba then drops the negative-index wraparound from each load
+                for j in range(np.uint64(max(first, i + 1)), np.uint64(end)):
+                    # z terms only under ``three_d``: 0 * a is not 0 for every a, so padding
+                    # with zeros would leave their arithmetic in the 1D and 2D code
+                    xj, yj, zj = vector(x, j, dim)
+                    dx = xi - xj
+                    dy = yi - yj
+                    r2 = dx * dx + dy * dy
+                    dz = 0.0
                     if three_d:
-                        lxy = 0.5 * (lxyi + lxyj)
-                        lxz = 0.5 * (lxzi + lxzj)
-                        lyy = 0.5 * (lyyi + lyyj)
-                        lyz = 0.5 * (lyzi + lyzj)
-                        lzz = 0.5 * (lzzi + lzzj)
-                        gx, gy, gz = (lxx * gx + lxy * gy + lxz * gz,
-                                      lxy * gx + lyy * gy + lyz * gz,
-                                      lxz * gx + lyz * gy + lzz * gz)
-                    elif two_d:
-                        lxy = 0.5 * (lxyi + lxyj)
-                        lyy = 0.5 * (lyyi + lyyj)
-                        gx, gy = lxx * gx + lxy * gy, lxy * gx + lyy * gy
-                    else:
-                        gx *= lxx
-                vxj, vyj, vzj = vector(v, j, dim)
-                dvx = vxi - vxj
-                dvy = vyi - vyj
-                vdotx = dvx * dx + dvy * dy
-                dvz = 0.0
-                if three_d:
-                    dvz = vzi - vzj
-                    vdotx += dvz * dz
-                pij = 0.0
-                side = 0.0  # i's share of pij (axisymmetric runs: see ``hoop_sums``)
-                if vdotx < 0.0:
-                    mu = hij * vdotx / (r2 + eps * hij * hij)
-                    cbar = 0.5 * (ci + c[j])
-                    visc = -alpha * cbar * mu + beta * mu * mu
-                    if hoop_sums is None:
-                        pij = visc / (0.5 * (rhoi + rho[j]))
-                    else:
-                        side = 0.5 * visc / rhoi
-                        pij = side + 0.5 * visc / rho[j]
-                    if -mu > mmax:
-                        mmax = -mu
-                mj = m[j]
-                split = False  # True: w outside [0, 1] reaches the stress term only
-                mk = mj  # m_j times the weight of the other terms
-                if group is not None or damage is not None:
-                    gj = group[j] if group is not None else -1
-                    cross = gi >= 0 and gj >= 0 and gi != gj
-                    failed = False
-                    if damage is not None:
-                        failed = damage[i] >= 1.0 or damage[j] >= 1.0
-                    if cross or failed:
-                        tense = in_tension(criterion, i, j, dx / r, dy / r, dz / r, vdotx, sig,
-                                           rho, p, dim)
-                        w = pair_weight(tense, gi, gj, weights, objects, failed)
-                        if stress_only and (w < 0.0 or w > 1.0):
-                            split = True
-                            mk = m[j] * clipped(w)
-                        mj *= w
-                        if not split:
-                            mk = mj
-                        if cross:
-                            stats[o, gj, CROSS] += 1
-                            if tense:
-                                stats[o, gj, TENSION] += 1
-                            if w == 0.0:
-                                stats[o, gj, CUT] += 1
-                            elif w != 1.0:
-                                stats[o, gj, PARTIAL] += 1
-                ratio = 1.0  # axisymmetry: rho_i / rho_j, see ``hoop_sums``
-                if hoop_sums is not None:
-                    ratio = rhoi / rho[j]
-                if sig is not None:
-                    sxxj, sxyj, sxzj, syyj, syzj, szzj = symmetric(sig, j, dim)
-                    if hoop_sums is not None:
-                        sxx = sxxi * ratio + sxxj / ratio
-                        sxy = sxyi * ratio + sxyj / ratio
-                        syy = syyi * ratio + syyj / ratio
-                    else:
-                        sxx = sxxi + sxxj
-                        sxy = sxyi + sxyj
-                        syy = syyi + syyj
-                    sxz = sxzi + sxzj
-                    syz = syzi + syzj
-                    szz = szzi + szzj
-                else:
-                    rhoj = rho[j]
-                    sxx = sxxi * ratio - p[j] / (rhoj * rhoj) / ratio
-                    sxy = sxz = syz = 0.0
-                    syy = szz = sxx
-                rxx = rxy = rxz = ryy = ryz = rzz = 0.0
-                if R is not None:
-                    f = kernel_wq(kernel, q, 1.0, dim) * iw_dp  # W_ij / W(dp), a function of q
-                    fn = (f * f) * (f * f) if an == 4.0 else f ** an  # pow is slow
-                    rxxj, rxyj, rxzj, ryyj, ryzj, rzzj = symmetric(R, j, dim)
-                    rxx = fn * (rxxi + rxxj)
-                    rxy = fn * (rxyi + rxyj)
-                    ryy = fn * (ryyi + ryyj)
-                    work = rxx * dvx * gx + rxy * (dvx * gy + dvy * gx) + ryy * dvy * gy
-                    if three_d:
-                        rxz = fn * (rxzi + rxzj)
-                        ryz = fn * (ryzi + ryzj)
-                        rzz = fn * (rzzi + rzzj)
-                        work += (rxz * (dvx * gz + dvz * gx) + ryz * (dvy * gz + dvz * gy)
-                                 + rzz * dvz * gz)
-                    qrep += mk * work
-                if split:
-                    fx = mj * (sxx * gx + sxy * gy) + mk * ((rxx - pij) * gx + rxy * gy)
-                    fy = mj * (sxy * gx + syy * gy) + mk * (rxy * gx + (ryy - pij) * gy)
-                    if three_d:
-                        fx += mj * sxz * gz + mk * rxz * gz
-                        fy += mj * syz * gz + mk * ryz * gz
-                        az += (mj * (sxz * gx + syz * gy + szz * gz)
-                               + mk * (rxz * gx + ryz * gy + (rzz - pij) * gz))
-                else:
-                    if R is not None:
-                        sxx += rxx
-                        sxy += rxy
-                        syy += ryy
+                        dz = zi - zj
+                        r2 += dz * dz
+                    hij = 0.5 * (hi + h[j])
+                    rs = SUPPORT * hij
+                    if r2 >= rs * rs:
+                        continue
+                    count += 1
+                    buf[j, NN] += 1.0
+                    if r2 == 0.0:
+                        continue  # coincident pair: the gradient vanishes by symmetry
+                    r = np.sqrt(r2)
+                    ih = 1.0 / hij
+                    q = r * ih
+                    fac = kernel_dwq(kernel, q, ih, dim) / r
+                    gx = fac * dx
+                    gy = fac * dy
+                    gz = fac * dz if three_d else 0.0
+                    if L is not None:  # symmetric in i and j: G_ij stays antisymmetric
+                        lxxj, lxyj, lxzj, lyyj, lyzj, lzzj = symmetric(L, j, dim)
+                        lxx = 0.5 * (lxxi + lxxj)
                         if three_d:
-                            sxz += rxz
-                            syz += ryz
-                            szz += rzz
-                    fx = mj * ((sxx - pij) * gx + sxy * gy)
-                    fy = mj * (sxy * gx + (syy - pij) * gy)
+                            lxy = 0.5 * (lxyi + lxyj)
+                            lxz = 0.5 * (lxzi + lxzj)
+                            lyy = 0.5 * (lyyi + lyyj)
+                            lyz = 0.5 * (lyzi + lyzj)
+                            lzz = 0.5 * (lzzi + lzzj)
+                            gx, gy, gz = (lxx * gx + lxy * gy + lxz * gz,
+                                          lxy * gx + lyy * gy + lyz * gz,
+                                          lxz * gx + lyz * gy + lzz * gz)
+                        elif two_d:
+                            lxy = 0.5 * (lxyi + lxyj)
+                            lyy = 0.5 * (lyyi + lyyj)
+                            gx, gy = lxx * gx + lxy * gy, lxy * gx + lyy * gy
+                        else:
+                            gx *= lxx
+                    vxj, vyj, vzj = vector(v, j, dim)
+                    dvx = vxi - vxj
+                    dvy = vyi - vyj
+                    vdotx = dvx * dx + dvy * dy
+                    dvz = 0.0
                     if three_d:
-                        fx += mj * sxz * gz
-                        fy += mj * syz * gz
-                        az += mj * (sxz * gx + syz * gy + (szz - pij) * gz)
-                ax += fx
-                ay += fy
-                if hoop_sums is not None:
-                    er += m[j] * (1.0 - ratio) * gx
-                    eq += mk * side * gx
-                vg = dvx * gx + dvy * gy
-                if three_d:
-                    vg += dvz * gz
-                qvisc += mk * pij * vg
-                vj = mk / rho[j]
-                mt = mj * ratio  # the energy's weight: i's stress over its strain rate's
-                if sig is not None or grad is not None:
-                    txx += mt * dvx * gx
-                    txy += mt * dvx * gy
-                    tyx += mt * dvy * gx
-                    tyy += mt * dvy * gy
-                    gxx -= vj * dvx * gx
-                    gxy -= vj * dvx * gy
-                    gyx -= vj * dvy * gx
-                    gyy -= vj * dvy * gy
+                        dvz = vzi - vzj
+                        vdotx += dvz * dz
+                    rhoj = rho[j]
+                    mj = m[j]
+                    pij = 0.0
+                    side_i = side_j = 0.0  # each one's share of pij (axisymmetry: hoop_sums)
+                    if vdotx < 0.0:
+                        mu = hij * vdotx / (r2 + eps * hij * hij)
+                        cbar = 0.5 * (ci + c[j])
+                        visc = -alpha * cbar * mu + beta * mu * mu
+                        if hoop_sums is None:
+                            pij = visc / (0.5 * (rhoi + rhoj))
+                        else:
+                            side_i = 0.5 * visc / rhoi
+                            side_j = 0.5 * visc / rhoj
+                            pij = side_i + side_j
+                        if -mu > mmax:
+                            mmax = -mu
+                        if -mu > buf[j, MU]:
+                            buf[j, MU] = -mu
+                    w = 1.0  # the stress term's weight
+                    wk = 1.0  # the other terms' (w held in [0, 1] when stress_only)
+                    if group is not None or damage is not None:
+                        gj = group[j] if group is not None else -1
+                        cross = gi >= 0 and gj >= 0 and gi != gj
+                        failed = False
+                        if damage is not None:
+                            failed = damage[i] >= 1.0 or damage[j] >= 1.0
+                        if cross or failed:
+                            tense = in_tension(criterion, i, j, dx / r, dy / r, dz / r, vdotx,
+                                               sig, rho, p, dim)
+                            w = pair_weight(tense, gi, gj, weights, objects, failed)
+                            wk = clipped(w) if stress_only else w
+                            if cross:
+                                si, sj = ST + NSTATS * gj, ST + NSTATS * gi
+                                buf[i, si + CROSS] += 1.0
+                                buf[j, sj + CROSS] += 1.0
+                                if tense:
+                                    buf[i, si + TENSION] += 1.0
+                                    buf[j, sj + TENSION] += 1.0
+                                if w == 0.0:
+                                    buf[i, si + CUT] += 1.0
+                                    buf[j, sj + CUT] += 1.0
+                                elif w != 1.0:
+                                    buf[i, si + PARTIAL] += 1.0
+                                    buf[j, sj + PARTIAL] += 1.0
+                    ratio = 1.0  # axisymmetry: rho_i / rho_j, see ``hoop_sums``
+                    if hoop_sums is not None:
+                        ratio = rhoi / rhoj
+                    if sig is not None:
+                        sxxj, sxyj, sxzj, syyj, syzj, szzj = symmetric(sig, j, dim)
+                        if hoop_sums is not None:
+                            sxx = sxxi * ratio + sxxj / ratio
+                            sxy = sxyi * ratio + sxyj / ratio
+                            syy = syyi * ratio + syyj / ratio
+                        else:
+                            sxx = sxxi + sxxj
+                            sxy = sxyi + sxyj
+                            syy = syyi + syyj
+                        sxz = sxzi + sxzj
+                        syz = syzi + syzj
+                        szz = szzi + szzj
+                    else:
+                        sxxj = -p[j] / (rhoj * rhoj)
+                        sxyj = sxzj = syzj = 0.0
+                        syyj = szzj = sxxj
+                        sxx = sxxi * ratio + sxxj / ratio
+                        sxy = sxz = syz = 0.0
+                        syy = szz = sxx
+                    # the pair's stress, weighted: w sigma-terms + wk artificial stress
+                    sxx *= w
+                    sxy *= w
+                    syy *= w
                     if three_d:
-                        txz += mj * dvx * gz
-                        tyz += mj * dvy * gz
-                        tzx += mj * dvz * gx
-                        tzy += mj * dvz * gy
-                        tzz += mj * dvz * gz
-                        gxz -= vj * dvx * gz
-                        gyz -= vj * dvy * gz
-                        gzx -= vj * dvz * gx
-                        gzy -= vj * dvz * gy
-                        gzz -= vj * dvz * gz
-                else:  # a fluid needs only the traces, held in txx and gxx
-                    txx += mt * vg
-                    gxx -= vj * vg
-        dv[o, 0] = ax
-        if two_d:
-            dv[o, 1] = ay
-        if three_d:
-            dv[o, 2] = az
-        if sig is not None or grad is not None:
-            work = sxxi * txx + sxyi * (txy + tyx) + syyi * tyy
-            if three_d:
-                work += sxzi * (txz + tzx) + syzi * (tyz + tzy) + szzi * tzz
-            de[o] = -work + 0.5 * (qvisc - qrep)
-        else:  # sigma = -P I: the work is -(P/rho^2) times the trace
-            de[o] = -sxxi * txx + 0.5 * (qvisc - qrep)
-        if continuity:
-            div = gxx + gyy
-            if three_d:
-                div += gzz
-            drho[o] = -rhoi * div
-        if grad is not None:
-            grad[o, 0, 0] = gxx
+                        sxz *= w
+                        syz *= w
+                        szz *= w
+                    work_r = 0.0
+                    if R is not None:
+                        f = kernel_wq(kernel, q, 1.0, dim) * iw_dp  # W_ij / W(dp), of q
+                        fn = (f * f) * (f * f) if an == 4.0 else f ** an  # pow is slow
+                        rxxj, rxyj, rxzj, ryyj, ryzj, rzzj = symmetric(R, j, dim)
+                        rxx = fn * (rxxi + rxxj)
+                        rxy = fn * (rxyi + rxyj)
+                        ryy = fn * (ryyi + ryyj)
+                        work_r = rxx * dvx * gx + rxy * (dvx * gy + dvy * gx) + ryy * dvy * gy
+                        sxx += wk * rxx
+                        sxy += wk * rxy
+                        syy += wk * ryy
+                        if three_d:
+                            rxz = fn * (rxzi + rxzj)
+                            ryz = fn * (ryzi + ryzj)
+                            rzz = fn * (rzzi + rzzj)
+                            work_r += (rxz * (dvx * gz + dvz * gx) + ryz * (dvy * gz + dvz * gy)
+                                       + rzz * dvz * gz)
+                            sxz += wk * rxz
+                            syz += wk * ryz
+                            szz += wk * rzz
+                    pk = wk * pij
+                    # the force on i per unit m_j, and on j per unit m_i reversed
+                    fx = (sxx - pk) * gx + sxy * gy
+                    fy = sxy * gx + (syy - pk) * gy
+                    if three_d:
+                        fx += sxz * gz
+                        fy += syz * gz
+                        fz = sxz * gx + syz * gy + (szz - pk) * gz
+                        az += mj * fz
+                        buf[j, A + 2] -= mi * fz
+                    ax += mj * fx
+                    buf[j, A] -= mi * fx
+                    if two_d:
+                        ay += mj * fy
+                        buf[j, A + 1] -= mi * fy
+                    vg = dvx * gx + dvy * gy
+                    if three_d:
+                        vg += dvz * gz
+                    # the work: each one's stress on the pair's strain, and its share of
+                    # the viscous and artificial-stress work
+                    if sig is not None:
+                        ti = sxxi * dvx * gx + sxyi * (dvx * gy + dvy * gx) + syyi * dvy * gy
+                        tj = sxxj * dvx * gx + sxyj * (dvx * gy + dvy * gx) + syyj * dvy * gy
+                        if three_d:
+                            ti += (sxzi * (dvx * gz + dvz * gx) + syzi * (dvy * gz + dvz * gy)
+                                   + szzi * dvz * gz)
+                            tj += (sxzj * (dvx * gz + dvz * gx) + syzj * (dvy * gz + dvz * gy)
+                                   + szzj * dvz * gz)
+                    else:
+                        ti = sxxi * vg
+                        tj = sxxj * vg
+                    shared = 0.5 * wk * (pij * vg - work_r)
+                    dei += mj * (shared - w * ratio * ti)
+                    buf[j, E] += mi * (shared - w * tj / ratio)
+                    wj = mj * wk / rhoj  # the areas (volumes) of the kinematics
+                    wi = areai * wk
+                    if tensor:
+                        gxx -= wj * dvx * gx
+                        buf[j, G] -= wi * dvx * gx
+                        if two_d:
+                            gxy -= wj * dvx * gy
+                            gyx -= wj * dvy * gx
+                            gyy -= wj * dvy * gy
+                            buf[j, G + 1] -= wi * dvx * gy
+                            buf[j, G + dim] -= wi * dvy * gx
+                            buf[j, G + dim + 1] -= wi * dvy * gy
+                        if three_d:
+                            gxz -= wj * dvx * gz
+                            gyz -= wj * dvy * gz
+                            gzx -= wj * dvz * gx
+                            gzy -= wj * dvz * gy
+                            gzz -= wj * dvz * gz
+                            buf[j, G + 2] -= wi * dvx * gz
+                            buf[j, G + 5] -= wi * dvy * gz
+                            buf[j, G + 6] -= wi * dvz * gx
+                            buf[j, G + 7] -= wi * dvz * gy
+                            buf[j, G + 8] -= wi * dvz * gz
+                    else:  # a fluid needs only the divergence
+                        gxx -= wj * vg
+                        buf[j, G] -= wi * vg
+                    if hoop_sums is not None:
+                        er += mj * (1.0 - ratio) * gx
+                        eq += mj * wk * side_i * gx
+                        buf[j, HS] -= mi * (1.0 - 1.0 / ratio) * gx
+                        buf[j, HS + 1] -= mi * wk * side_j * gx
+            buf[i, A] += ax
             if two_d:
-                grad[o, 0, 1] = gxy
-                grad[o, 1, 0] = gyx
-                grad[o, 1, 1] = gyy
+                buf[i, A + 1] += ay
             if three_d:
-                grad[o, 0, 2] = gxz
-                grad[o, 1, 2] = gyz
-                grad[o, 2, 0] = gzx
-                grad[o, 2, 1] = gzy
-                grad[o, 2, 2] = gzz
+                buf[i, A + 2] += az
+            buf[i, E] += dei
+            buf[i, G] += gxx
+            if tensor and two_d:
+                buf[i, G + 1] += gxy
+                buf[i, G + dim] += gyx
+                buf[i, G + dim + 1] += gyy
+            if tensor and three_d:
+                buf[i, G + 2] += gxz
+                buf[i, G + 5] += gyz
+                buf[i, G + 6] += gzx
+                buf[i, G + 7] += gzy
+                buf[i, G + 8] += gzz
+            if hoop_sums is not None:
+                buf[i, HS] += er
+                buf[i, HS + 1] += eq
+            buf[i, NN] += count
+            if mmax > buf[i, MU]:
+                buf[i, MU] = mmax
+    for i in prange(n):  # each particle's rows summed over the chunks, in chunk order
+        o = order[i]
+        last = 0  # the chunks that wrote row i: those that begin at or before it
+        while last + 1 < nchunks and _chunk(last + 1, nchunks, n)[0] <= i:
+            last += 1
+        for k in range(dim):
+            total = 0.0
+            for t in range(last + 1):
+                total += acc[t, i, A + k]
+            dv[o, k] = total
+        total = 0.0
+        for t in range(last + 1):
+            total += acc[t, i, E]
+        de[o] = total
+        div = 0.0
+        for a in range(dim if tensor else 1):
+            for b in range(dim if tensor else 1):
+                total = 0.0
+                for t in range(last + 1):
+                    total += acc[t, i, G + a * dim + b]
+                if grad is not None:
+                    grad[o, a, b] = total
+                if a == b:
+                    div += total
+        if continuity:
+            drho[o] = -rho[i] * div
         if hoop_sums is not None:
-            hoop_sums[o, 0] = er
-            hoop_sums[o, 1] = eq
-        nn[o] = count
-        mumax[o] = mmax
+            for k in range(2):
+                total = 0.0
+                for t in range(last + 1):
+                    total += acc[t, i, HS + k]
+                hoop_sums[o, k] = total
+        total = 0.0
+        largest = 0.0
+        for t in range(last + 1):
+            total += acc[t, i, NN]
+            largest = max(largest, acc[t, i, MU])
+        nn[o] = int(total)
+        mumax[o] = largest
+        if group is not None:
+            for b in range(ngroups):
+                for k in range(NSTATS):
+                    total = 0.0
+                    for t in range(last + 1):
+                        total += acc[t, i, ST + NSTATS * b + k]
+                    stats[o, b, k] = int(total)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath={"contract"})  # as pair_rates: the same neighbours
 def kernel_sum(x, v, m, h, rho, p, sig, group, damage, kernel, lo, size, nc, start, order,
-               hnear, coupling, rho_sum, nn):
+               hnear, coupling, acc, rho_sum, nn):
     """``rho_sum_i = sum_j w_ij m_j W_ij`` (self term included; density method ``sum_mW``)
-    and the neighbour count ``nn_i`` (``j != i`` within the pair support ``2 h_ij``).
+    and the neighbour count ``nn_i`` (``j != i`` within the pair support ``2 h_ij``),
+    each pair computed once as in ``pair_rates``, whose ``acc`` it takes (its first two
+    columns). The inputs are in the particles' own order, read through ``order``.
     ``sig``, ``group``, ``damage`` and ``coupling`` are as in ``pair_rates``.
 
     The tension test of ``w_ij`` reads ``rho``, ``p`` and ``sig`` of the last evaluation
@@ -336,51 +437,73 @@ def kernel_sum(x, v, m, h, rho, p, sig, group, damage, kernel, lo, size, nc, sta
     n = x.shape[0]
     dim = len(nc)  # compile-time, as in pair_rates
     weights, objects, criterion = coupling.weights, coupling.objects, coupling.criterion
-    for i in prange(n):
-        ui = np.uint64(i)
-        gi = group[i] if group is not None else -1
-        xi, yi, zi = vector(x, i, dim)
-        hi = h[i]
-        acc = m[i] * kernel_w(kernel, 0.0, hi, dim)
-        count = 0
-        reach = search_radius(xi, yi, zi, hi, lo, size, nc, hnear)
-        block = rows_around(yi, zi, reach, lo, size, nc)
-        for row in range(block[2]):
-            first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
-            for k in range(first, end):
-                j = np.uint64(order[k])  # unsigned: no wraparound on the loads (pair_rates)
-                if j == ui:
-                    continue
-                xj, yj, zj = vector(x, j, dim)
-                dx = xi - xj
-                dy = yi - yj
-                r2 = dx * dx + dy * dy
-                dz = 0.0
-                if dim > 2:
-                    dz = zi - zj
-                    r2 += dz * dz
-                hij = 0.5 * (hi + h[j])
-                rs = SUPPORT * hij
-                if r2 < rs * rs:
-                    r = np.sqrt(r2)
-                    mj = m[j]
-                    if (group is not None or damage is not None) and r > 0.0:
-                        gj = group[j] if group is not None else -1
-                        cross = gi >= 0 and gj >= 0 and gi != gj
-                        failed = False
-                        if damage is not None:
-                            failed = damage[i] >= 1.0 or damage[j] >= 1.0
-                        if cross or failed:
-                            vxi, vyi, vzi = vector(v, i, dim)
-                            vxj, vyj, vzj = vector(v, j, dim)
-                            vdotx = (vxi - vxj) * dx + (vyi - vyj) * dy
-                            if dim > 2:
-                                vdotx += (vzi - vzj) * dz
-                            tense = in_tension(criterion, i, j, dx / r, dy / r, dz / r, vdotx,
-                                               sig, rho, p, dim)
-                            w = pair_weight(tense, gi, gj, weights, objects, failed)
-                            mj *= clipped(w) if coupling.stress_only else w
-                    acc += mj * kernel_w(kernel, r, hij, dim)
-                    count += 1
-        rho_sum[i] = acc
-        nn[i] = count
+    nchunks = acc.shape[0]
+    for t in prange(nchunks):
+        begin, end_a = _chunk(t, nchunks, n)
+        buf = acc[t]
+        for a in range(begin, n):
+            buf[a, 0] = 0.0
+            buf[a, 1] = 0.0
+        for a in range(begin, end_a):
+            i = np.uint64(order[a])  # unsigned: no wraparound on the loads (pair_rates)
+            gi = group[i] if group is not None else -1
+            xi, yi, zi = vector(x, i, dim)
+            hi = h[i]
+            mi = m[i]
+            total = mi * kernel_w(kernel, 0.0, hi, dim)
+            count = 0
+            reach = search_radius(xi, yi, zi, hi, lo, size, nc, hnear)
+            block = rows_around(yi, zi, reach, lo, size, nc)
+            for row in range(block[2]):
+                first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
+                for k in range(max(first, a + 1), end):
+                    j = np.uint64(order[k])
+                    xj, yj, zj = vector(x, j, dim)
+                    dx = xi - xj
+                    dy = yi - yj
+                    r2 = dx * dx + dy * dy
+                    dz = 0.0
+                    if dim > 2:
+                        dz = zi - zj
+                        r2 += dz * dz
+                    hij = 0.5 * (hi + h[j])
+                    rs = SUPPORT * hij
+                    if r2 < rs * rs:
+                        r = np.sqrt(r2)
+                        w = 1.0
+                        if (group is not None or damage is not None) and r > 0.0:
+                            gj = group[j] if group is not None else -1
+                            cross = gi >= 0 and gj >= 0 and gi != gj
+                            failed = False
+                            if damage is not None:
+                                failed = damage[i] >= 1.0 or damage[j] >= 1.0
+                            if cross or failed:
+                                vxi, vyi, vzi = vector(v, i, dim)
+                                vxj, vyj, vzj = vector(v, j, dim)
+                                vdotx = (vxi - vxj) * dx + (vyi - vyj) * dy
+                                if dim > 2:
+                                    vdotx += (vzi - vzj) * dz
+                                tense = in_tension(criterion, i, j, dx / r, dy / r, dz / r,
+                                                   vdotx, sig, rho, p, dim)
+                                w = pair_weight(tense, gi, gj, weights, objects, failed)
+                                if coupling.stress_only:
+                                    w = clipped(w)
+                        wkern = w * kernel_w(kernel, r, hij, dim)
+                        total += m[j] * wkern
+                        buf[k, 0] += mi * wkern
+                        count += 1
+                        buf[k, 1] += 1.0
+            buf[a, 0] += total
+            buf[a, 1] += count
+    for a in prange(n):
+        last = 0
+        while last + 1 < nchunks and _chunk(last + 1, nchunks, n)[0] <= a:
+            last += 1
+        total = 0.0
+        count = 0.0
+        for t in range(last + 1):
+            total += acc[t, a, 0]
+            count += acc[t, a, 1]
+        i = order[a]
+        rho_sum[i] = total
+        nn[i] = int(count)

@@ -11,6 +11,7 @@ import time
 from dataclasses import dataclass, fields
 from typing import NamedTuple
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -254,6 +255,7 @@ class Simulation:
         w_dp = kernel_w(num.kernel, 1.0 / num.h_inp, 1.0, dim)  # W at one spacing, unit h
         self.astress = (float(num.stress_n), 1.0 / w_dp)
         self._sorted = {}  # cell-ordered copies of the pair loop's inputs, by name
+        self._acc = np.empty((0, 0, 0))  # the pair loops' per-thread accumulators
 
     def _array(self, name):
         """A per-particle array of the pair loops by name; None for physics not in use."""
@@ -318,11 +320,15 @@ class Simulation:
             correction.correction_matrices(view["x"], view["m"], view["rho"], view["h"],
                                            num.kernel, *cells, L)
         out = self._rates_for(n)
+        tensor = view["sig"] is not None or out.grad is not None
+        ngroups = s.stats.shape[1] if view["group"] is not None else 0
+        width = forces.columns(num.dim, tensor, out.hoop_sums is not None, ngroups)[-1]
         forces.pair_rates(view["x"], view["v"], view["m"], view["rho"], view["h"], view["p"],
                           view["c"], view["sig"], view["R"], L, view["group"], view["damage"],
                           not num.sum_density, num.kernel, num.alpha, num.beta, num.eps,
-                          *cells, self.coupling, self.astress, out.dv, out.drho, out.de,
-                          out.grad, out.hoop_sums, out.nn, out.mumax, out.stats)
+                          *cells, self.coupling, self.astress, self._accumulators(n, width),
+                          out.dv, out.drho, out.de, out.grad, out.hoop_sums, out.nn, out.mumax,
+                          out.stats)
         if mirror is None:
             return
         real = len(s.m)
@@ -332,6 +338,14 @@ class Simulation:
         axisymmetry.hoop_terms(self._ring, out.hoop_sums[:real], s.v, s.rho, s.p, s.S, s.damage,
                                not num.sum_density, out.drho[:real], s.dv, s.de, s.drho,
                                self._hoop)
+
+    def _accumulators(self, n, width):
+        """The pair loops' accumulators (``forces.py``): one per thread, of ``n`` rows and at
+        least ``width`` columns (kept between calls; regrown when the count changes)."""
+        shape = (numba.get_num_threads(), n)
+        if self._acc.shape[:2] != shape or self._acc.shape[2] < width:
+            self._acc = np.empty(shape + (max(width, self._acc.shape[2]),))
+        return self._acc
 
     def resume(self, state):
         """Continue from a state saved between steps (its rates are part of it)."""
@@ -387,7 +401,7 @@ class Simulation:
         nn = s.nn if n == len(s.m) else np.empty(n, dtype=s.nn.dtype)
         forces.kernel_sum(a["x"], a["v"], a["m"], a["h"], a["rho"], a["p"], a["sig"],
                           a["group"], a["damage"], self.num.kernel, *cells, self.coupling,
-                          rho_sum, nn)
+                          self._accumulators(n, 2), rho_sum, nn)
         if mirror is not None:
             self._rho_sum[:] = rho_sum[: len(s.m)] / self._ring
             s.nn[:] = nn[: len(s.m)]

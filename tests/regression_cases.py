@@ -14,6 +14,7 @@ import json
 import sys
 from pathlib import Path
 
+import numba
 import numpy as np
 import yaml
 
@@ -31,6 +32,10 @@ STEPS = 30
 #: coupling acts. A 3D scene runs STEPS (its 60000 particles would take an hour to get
 #: there on 2 cores; the 3D coupling is held by tests/test_disconnect.py).
 GROUPED_STEPS = 1200
+#: The thread count of the fingerprints: the pair pass adds each particle's terms per
+#: thread and then over the threads in order (solver/forces.py), so a result is exact
+#: for a given thread count, and differs at round-off between thread counts.
+THREADS = 2
 #: Summary attributes that depend on the machine, not on the physics.
 NOT_PHYSICS = {"wall_time", "particle_steps_per_second", "history", "command"}
 
@@ -57,7 +62,12 @@ def fingerprint(data):
     data = json.loads(json.dumps(data))
     grouped = data.get("groups") and data["dimension"] < 3
     data.setdefault("control", {})["max_steps"] = GROUPED_STEPS if grouped else STEPS
-    tree = run(parse_spec(data))
+    threads = numba.get_num_threads()
+    numba.set_num_threads(THREADS)
+    try:
+        tree = run(parse_spec(data))
+    finally:
+        numba.set_num_threads(threads)
     hist = tree["history"].to_dataset()
     out = {"history": {name: np.asarray(var.isel(time=-1).values).tolist()
                        for name, var in hist.data_vars.items()

@@ -6,6 +6,7 @@ convergence it exists for (docs/model.md section 2)."""
 import copy
 from pathlib import Path
 
+import numba
 import numpy as np
 import pytest
 import yaml
@@ -49,6 +50,7 @@ def _rates(x, v, sig, p, correct, rho=None):
     forces.pair_rates(x[order], v[order], m[order], rho[order], h[order], p[order], c[order],
                       None if sig is None else sig[order], None, L, None, None, True,
                       CUBIC_SPLINE, 1.0, 2.0, 0.01, *cells, NO_COUPLING, (4.0, 1.0),
+                      np.empty((numba.get_num_threads(), n, forces.columns(dim, True, False, 0)[-1])),
                       out["dv"], out["drho"], out["de"], out["grad"], None, out["nn"],
                       out["mumax"], np.zeros((0, 1, 4), dtype=np.int32))
     corrections = None

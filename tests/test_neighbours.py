@@ -2,11 +2,14 @@
 
 A pair (i, j != i) are neighbours when |x_ij| < SUPPORT * (h_i + h_j) / 2, the same
 strict inequality the solver uses; the brute force evaluates it with the same floating
-point operations so that the counts must agree exactly.
+point operations, but for the solver's fused multiply-adds (``fastmath={"contract"}``),
+which round the same here: the lattices' distances are exact in binary, and the random
+sets have no pair at the support's edge. So the counts must agree exactly.
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pytest
 
@@ -42,7 +45,8 @@ def cell_counts(x, h):
     nn = np.full(len(x), -1, dtype=np.int64)
     n = len(x)
     kernel_sum(x, np.zeros_like(x), np.ones(n), h, np.ones(n), np.zeros(n), None, None, None,
-               CUBIC_SPLINE, *cells, NO_COUPLING, np.empty(n), nn)
+               CUBIC_SPLINE, *cells, NO_COUPLING, np.empty((numba.get_num_threads(), n, 2)),
+               np.empty(n), nn)
     return nn, cells
 
 

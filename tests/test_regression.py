@@ -7,14 +7,21 @@ the energy of the earlier checks); re-recorded for issue 13, which added the sum
 left every 1D and 2D fingerprint as it was, bit for bit, and added the 3D runs; its
 axisymmetric part left every earlier fingerprint as it was and added the r-z runs (the
 root attribute ``geometry`` is the spec's, so the fingerprint leaves it out); the 3D
-seed scenes were re-recorded at their new particle count."""
+seed scenes were re-recorded at their new particle count. Issue 16 re-recorded every
+fingerprint: the pair pass computes each pair once and adds the terms per thread, which
+changes the order of the sums (its rates agree with the gather form's to 1e-12 on
+states that reach every branch, tests/test_pair_pass.py); the fingerprints are now of
+2 threads (``THREADS``)."""
 
 import json
 
+import numba
 import pytest
-from regression_cases import RECORD, fingerprint, runs
+from regression_cases import RECORD, THREADS, fingerprint, runs
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.skipif(
+    numba.config.NUMBA_NUM_THREADS < THREADS,
+    reason=f"the fingerprints are of {THREADS} threads; set NUMBA_NUM_THREADS={THREADS}")]
 
 
 def test_every_run_in_studies_matches_its_recorded_fingerprint():

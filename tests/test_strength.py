@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 import pytest
 
@@ -254,8 +255,9 @@ def _sph_gradient(x, v, m, rho, h, grad, work):
     # no artificial stress, correction, groups or damage: those arguments are None
     forces.pair_rates(x[order], v[order], m[order], rho[order], h[order], p[order],
                       np.sqrt(csq[order]), sig[order], None, None, None, None, True, CUBIC_SPLINE,
-                      1.0, 2.0, 0.01, *cells, NO_COUPLING, (4.0, 1.0), dv,
-                      drho, de, grad, None, nn, mumax, stats)
+                      1.0, 2.0, 0.01, *cells, NO_COUPLING, (4.0, 1.0),
+                      np.empty((numba.get_num_threads(), len(x), forces.columns(x.shape[1], True, False, 0)[-1])),
+                      dv, drho, de, grad, None, nn, mumax, stats)
 
 
 def test_rigid_rotation_is_objective():

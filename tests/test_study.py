@@ -289,7 +289,7 @@ def test_killed_study_resumes_without_recomputing(tmp_path):
     for p, stat in stats.items():
         assert (p.stat().st_ino, p.stat().st_mtime_ns) == stat
     reference = tmp_path / "reference"
-    run_study(load_study(path), reference, workers=2)
+    run_study(load_study(path), reference, workers=1)  # the same threads per case as above
     xr.testing.assert_equal(timing_free(open_study(out)), timing_free(open_study(reference)))
 
 

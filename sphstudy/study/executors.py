@@ -47,7 +47,7 @@ def run_case(spec_data: str, directory: str, key: str) -> dict[str, Any]:
 
     An unstable run keeps its result file (status ``unstable``).
     """
-    from ..runner import run  # here, not at the top: loading a study must not load numba
+    from ..runner.loop import run_to_file  # here: loading a study must not load numba
 
     store = CaseStore(directory)
     output, restart = store.result_path(key), store.restart_path(key)
@@ -57,15 +57,13 @@ def run_case(spec_data: str, directory: str, key: str) -> dict[str, Any]:
             spec = parse_spec(json.loads(spec_data))
             resume = restart.exists()
             try:
-                tree = run(spec, output, overwrite=True, resume=resume, progress=report,
-                           command=command)
+                a = run_to_file(spec, output, overwrite=True, resume=resume, progress=report,
+                                command=command)
             except SpecError:
                 if not resume:
                     raise
                 restart.unlink(missing_ok=True)  # a dump we cannot use
-                tree = run(spec, output, overwrite=True, progress=report, command=command)
-        with tree:
-            a = dict(tree.attrs)
+                a = run_to_file(spec, output, overwrite=True, progress=report, command=command)
         store.tidy(key)
         return {"status": str(a["status"]), "reason": str(a["reason"]),
                 "steps": int(a["steps"]), "wall_time": float(a["wall_time"]),
@@ -106,7 +104,8 @@ def run_cases(submit: Submit, completed: AsCompleted, store: CaseStore,
 
 class Executor:
     """Where cases run: a local :class:`~.pool.Pool` of `workers` processes (default
-    ``os.cpu_count()``; each gets ``NUMBA_NUM_THREADS=1`` when there is more than one)
+    ``os.cpu_count()``; each gets ``NUMBA_NUM_THREADS=1`` when more than one is asked for,
+    however few cases are left)
     or the Dask cluster at `scheduler`. Opened at the first batch that has cases to run,
     with at most `size` workers (default: that batch's cases), and closed when its
     ``with`` block ends: a block left by SIGINT or SIGTERM passes the signal on to the
@@ -136,10 +135,14 @@ class Executor:
                     fn, *args, key=f"sphstudy-case-{key}", pure=False)
                 self.completed, self._close = dask_completed, lambda signum: client.close()
                 return
-            workers = max(1, min(self.workers or os.cpu_count() or 1, self.size or jobs))
+            asked = self.workers or os.cpu_count() or 1
+            workers = max(1, min(asked, self.size or jobs))
             # Spawned workers start a fresh interpreter, so numba reads NUMBA_NUM_THREADS
-            # at import; workers are spawned as cases are submitted, so it stays set.
-            previous = (_set_numba_threads("1") if workers > 1
+            # at import; workers are spawned as cases are submitted, so it stays set. The
+            # threads follow the workers asked for, not the cases left: a case's result
+            # is exact for its thread count only (the pair pass sums per thread), and a
+            # case rerun alone must give the result it gave among the others.
+            previous = (_set_numba_threads("1") if asked > 1
                         else os.environ.get("NUMBA_NUM_THREADS"))
             pool = Pool(workers)
 
