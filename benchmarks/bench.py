@@ -25,10 +25,17 @@ Each worker first runs one step of the same scene kind at a small size (300 part
 2D, 3000 in 3D, where 300 leave the rod without a particle), so that the kernels it needs
 are compiled before the clock starts; a large size runs few steps (at least 3).
 
+``--baseline DIR`` (a checkout of another commit, e.g. a clone of an earlier main) runs
+that checkout's workers in the same alternation, on the same scenes, and prints its
+rows (``base``) and the pair phase's time there over here. Before the table, this
+machine's limits (``limits.py``: memory bandwidth, peak scalar and SIMD flop rates);
+after each thread count, the seed scene's pair phase as a fraction of each, from flops
+and bytes per pair counted from the code (both trees' codes).
+
 Usage: ``python benchmarks/bench.py [--sizes 3000 30000 300000] [--threads 1 2]
-[--repeats 3] [--scenes solid corrected fluid solid3d] [--json FILE]``; the JSON has
-every row (with ``size``, the count asked for, and ``n``, the particles built) and the
-ratios printed.
+[--repeats 3] [--scenes solid corrected fluid solid3d] [--baseline DIR] [--json FILE]``;
+the JSON has every row of this tree (with ``size``, the count asked for, and ``n``, the
+particles built), the limits and the ratios printed.
 """
 
 from __future__ import annotations
@@ -169,22 +176,28 @@ def worker(n: int, threads: int, steps: int, repeats: int, scene: str) -> dict:
     }
 
 
-def _run_worker(n, threads, steps, repeats, scene, env=None) -> dict:
-    cmd = [sys.executable, __file__, "--worker", str(n), str(threads), str(steps),
-           str(repeats), scene]
-    done = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, check=True)
+def _run_worker(n, threads, steps, repeats, scene, tree=ROOT) -> dict:
+    """One worker process, of this tree or of another checkout ``tree`` (its own code and
+    its own bench.py, which must take the same ``--worker`` arguments)."""
+    cmd = [sys.executable, str(tree / "benchmarks" / "bench.py"), "--worker", str(n),
+           str(threads), str(steps), str(repeats), scene]
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    done = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=tree, check=True)
     return json.loads(done.stdout.splitlines()[-1])
 
 
 def startup(cache_dir: str) -> float:
-    """Seconds from a fresh interpreter to the end of the first step of a tiny run."""
+    """Seconds from a fresh interpreter's first statement to the end of the first step of
+    a tiny run (its result file written: one step), as ``sphstudy run`` makes it."""
     env = {**os.environ, "NUMBA_CACHE_DIR": cache_dir}
     code = ("import sys; sys.path.insert(0, 'tests'); "  # the tests' tiny spec
-            "import time; t = time.perf_counter(); import sphstudy; "
+            "import time; t = time.perf_counter(); import os, tempfile, sphstudy; "
             "from tiny_specs import tiny_spec; "
+            "from sphstudy.runner.loop import run_to_file; "
             "s = sphstudy.parse_spec(tiny_spec()); "
             "s = s.model_copy(update={'control': s.control.model_copy(update={'max_steps': 1})}); "
-            "sphstudy.run(s); print(time.perf_counter() - t)")
+            "d = tempfile.TemporaryDirectory(); run_to_file(s, os.path.join(d.name, 'r.nc')); "
+            "print(time.perf_counter() - t); d.cleanup()")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           env=env, cwd=ROOT, check=True)
     return float(done.stdout.split()[-1])
@@ -281,52 +294,89 @@ def main() -> None:
                         help="Scenes measured, alternating (default: %(default)s); "
                              "solid3d is the 3D seed scene.")
     parser.add_argument("--json", type=Path, default=None, help="Also write the figures here.")
+    parser.add_argument("--baseline", type=Path, default=None,
+                        help="Another checkout (e.g. a clone of an earlier main) whose workers "
+                             "alternate with this tree's on the same scenes.")
     parser.add_argument("--worker", nargs=5, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
         n, threads, steps, repeats, scene = args.worker
         print(json.dumps(worker(int(n), int(threads), int(steps), int(repeats), scene)))
         return
+    import limits
+
     print(machine())
     with tempfile.TemporaryDirectory() as cache:
         cold = startup(cache)
         warm = startup(cache)
     print(f"start-up to the first step: {cold:.1f} s on an empty numba cache (compiling), "
           f"{warm:.2f} s after it")
+    machine_limits = limits.measure()
+    print("limits: " + ", ".join(f"{k} {v:.3g}" for k, v in machine_limits.items()))
+    trees = {"": ROOT} if args.baseline is None else {"": ROOT, "base ": args.baseline.resolve()}
     results = []
-    header = (f"{'particles':>9} {'thr':>3} {'scene':>14} {'p-steps/s':>10} {'pairs/s':>9} "
+    header = (f"{'particles':>9} {'thr':>3} {'scene':>19} {'p-steps/s':>10} {'pairs/s':>9} "
               f"{'nn':>5} {'s/step':>8} " + " ".join(f"{p:>10}" for p in PHASES)
               + f" {'B/particle':>10}")
     print(header)
     for n in args.sizes:
         for threads in args.threads:
-            # the scenes alternate, a fresh process each time, so that a slow spell of a
-            # shared machine falls on all; the figures are medians over the processes
+            # the scenes (and trees) alternate, a fresh process each time, so that a slow
+            # spell of a shared machine falls on all; the figures are medians
             scenes = list(dict.fromkeys(args.scenes))
-            runs = {scene: [] for scene in scenes}
+            runs = {(tag, scene): [] for tag in trees for scene in scenes}
             for _ in range(args.repeats):
                 for scene in scenes:
-                    runs[scene].append(_run_worker(n, threads, steps_for(n), 1, scene))
+                    for tag, tree in trees.items():
+                        runs[tag, scene].append(
+                            _run_worker(n, threads, steps_for(n), 1, scene, tree))
             row = {}
-            for scene in scenes:
-                r = row[scene] = _median_run(runs[scene])
-                results.append(r)
+            for (tag, scene), measured in runs.items():
+                r = row[tag, scene] = _median_run(measured)
+                r["tree"] = "baseline" if tag else "this"
+                if not tag:
+                    results.append(r)
                 phases = " ".join(f"{r['phases_s_per_step'][p]:10.2e}" for p in PHASES)
-                print(f"{r['n']:9d} {threads:3d} {LABELS[scene]:>14} "
+                print(f"{r['n']:9d} {threads:3d} {tag + LABELS[scene]:>19} "
                       f"{r['particle_steps_per_s']:10.3g} {r['pairs_per_s']:9.3g} "
                       f"{r['mean_neighbours']:5.1f} {r['s_per_step']:8.2e} {phases} "
                       f"{r['bytes_per_particle']:10.0f}", flush=True)
             for scene in ("corrected", "fluid"):
-                if scene not in row or "solid" not in row:
+                if ("", scene) not in row or ("", "solid") not in row:
                     continue
                 print(f"{'':9} {threads:3d} {scene} per particle-step "
-                      f"{row[scene]['s_per_step'] / row['solid']['s_per_step']:.3f} of solid "
-                      f"(processes alternating, medians of {args.repeats})", flush=True)
+                      f"{row['', scene]['s_per_step'] / row['', 'solid']['s_per_step']:.3f} "
+                      f"of solid (processes alternating, medians of {args.repeats})", flush=True)
+            _print_limits(row, threads, machine_limits, args.baseline is not None)
     ratios = _print_ratios(results, args)
     if args.json:
         args.json.write_text(json.dumps({"machine": machine(), "startup_cold_s": cold,
-                                         "startup_warm_s": warm, "scenes": args.scenes,
-                                         "runs": results, "ratios": ratios}, indent=1))
+                                         "startup_warm_s": warm, "limits": machine_limits,
+                                         "scenes": args.scenes, "runs": results,
+                                         "ratios": ratios}, indent=1))
+
+
+def _print_limits(row, threads, machine_limits, baseline):
+    """The seed scene's pair pass against this machine's limits (``limits.py``), and with a
+    baseline, this tree's pair phase over the baseline's."""
+    import limits
+
+    for tag, flops, nbytes, unique in (("", limits.PAIR_FLOPS, limits.PAIR_BYTES, 0.5),
+                                       ("base ", limits.GATHER_FLOPS, limits.GATHER_BYTES, 1.0)):
+        r = row.get((tag, "solid"))
+        if r is None:
+            continue
+        pairs = unique * r["pairs_per_s"] * r["s_per_step"] / r["phases_s_per_step"]["pairs"]
+        f = limits.pair_fractions(machine_limits, pairs, threads, flops, nbytes)
+        print(f"{'':9} {threads:3d} {tag}pair phase: {pairs:.3g} pairs computed/s, "
+              f"{f['gflops']:.2f} GFLOP/s = {f['of_scalar_peak']:.1%} of scalar peak, "
+              f"{f['of_simd_peak']:.1%} of SIMD peak; {f['of_bandwidth']:.1%} of memory "
+              "bandwidth (upper bound)", flush=True)
+    if baseline and ("base ", "solid") in row and ("", "solid") in row:
+        a, b = row["base ", "solid"], row["", "solid"]
+        print(f"{'':9} {threads:3d} pair phase, baseline / this tree: "
+              f"{a['phases_s_per_step']['pairs'] / b['phases_s_per_step']['pairs']:.2f}; "
+              f"per step {a['s_per_step'] / b['s_per_step']:.2f}", flush=True)
 
 
 if __name__ == "__main__":
