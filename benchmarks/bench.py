@@ -303,15 +303,15 @@ def main() -> None:
         n, threads, steps, repeats, scene = args.worker
         print(json.dumps(worker(int(n), int(threads), int(steps), int(repeats), scene)))
         return
-    import limits
-
     print(machine())
     with tempfile.TemporaryDirectory() as cache:
         cold = startup(cache)
         warm = startup(cache)
     print(f"start-up to the first step: {cold:.1f} s on an empty numba cache (compiling), "
           f"{warm:.2f} s after it")
-    machine_limits = limits.measure()
+    probe = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "limits.py")],
+                           capture_output=True, text=True, check=True)
+    machine_limits = json.loads(probe.stdout.splitlines()[-1])
     print("limits: " + ", ".join(f"{k} {v:.3g}" for k, v in machine_limits.items()))
     trees = {"": ROOT} if args.baseline is None else {"": ROOT, "base ": args.baseline.resolve()}
     results = []

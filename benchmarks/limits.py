@@ -9,7 +9,9 @@
 - ``simd``: peak vector rate, the same recurrence applied eight times to every element
   of an array that fits in L1, a loop LLVM vectorises; one thread.
 
-Each is the best of five timings. The pair pass's fraction of each is its measured rate
+Each is the best of five timings. ``python benchmarks/limits.py`` prints them as JSON:
+``bench.py`` runs it in a process of its own, since its 384 MiB of arrays would
+otherwise stay in the peak memory its workers inherit. The pair pass's fraction of each is its measured rate
 over the limit: flops per pair counted from the code (``PAIR_FLOPS``) times pairs per
 second, and the bytes per pair it loads and stores (``PAIR_BYTES``) times pairs per
 second, over the bandwidth (an upper bound of the DRAM share: most of those bytes come
@@ -143,3 +145,9 @@ def pair_fractions(limits: dict, pairs_per_s: float, threads: int, flops_per_pai
     return {"gflops": flops / 1e9, "of_scalar_peak": flops / (threads * limits["scalar_flops"]),
             "of_simd_peak": flops / (threads * limits["simd_flops"]),
             "of_bandwidth": bytes_per_pair * pairs_per_s / bandwidth}
+
+
+if __name__ == "__main__":
+    import json
+
+    print(json.dumps(measure()))
