@@ -63,52 +63,59 @@ def correction_matrices(x, m, rho, h, kernel, lo, size, nc, start, order, hnear,
     """Fill ``L`` (N, dim, dim) with each particle's correction ``M_i^-1``. The inputs are
     in cell order, as ``forces.pair_rates`` takes them, and so is ``L``; the pairs are
     those of the pair loop (``j != i`` within ``2 h_ij``)."""
-    n = x.shape[0]
-    dim = len(nc)  # compile-time, as in forces.pair_rates
-    for i in prange(n):
-        ui = np.uint64(i)
-        xi, yi, zi = vector(x, i, dim)
-        hi = h[i]
-        mxx = mxy = myy = mxz = myz = mzz = 0.0
-        reach = search_radius(xi, yi, zi, hi, lo, size, nc, hnear)
-        block = rows_around(yi, zi, reach, lo, size, nc)
-        for row in range(block[2]):
-            first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
-            for j in range(np.uint64(first), np.uint64(end)):
-                if j == ui:
-                    continue
-                xj, yj, zj = vector(x, j, dim)
-                dx = xi - xj
-                dy = yi - yj
-                r2 = dx * dx + dy * dy
-                dz = 0.0
-                if dim > 2:
-                    dz = zi - zj
-                    r2 += dz * dz
-                hij = 0.5 * (hi + h[j])
-                rs = SUPPORT * hij
-                if r2 >= rs * rs or r2 == 0.0:
-                    continue
-                r = np.sqrt(r2)
-                ih = 1.0 / hij
-                # (x_j - x_i)^a dW/dx_i^b = -dx^a (dW/dr / r) dx^b
-                f = -(m[j] / rho[j]) * kernel_dwq(kernel, r * ih, ih, dim) / r
-                mxx += f * dx * dx
-                mxy += f * dx * dy
-                myy += f * dy * dy
-                if dim > 2:
-                    mxz += f * dx * dz
-                    myz += f * dy * dz
-                    mzz += f * dz * dz
-        if dim == 1:
-            L[i, 0, 0] = 1.0 / max(mxx, EIGEN_FLOOR)
-        elif dim == 2:
-            lxx, lxy, lyy = _inverse_2x2(mxx, mxy, myy)
-            L[i, 0, 0] = lxx
-            L[i, 0, 1] = lxy
-            L[i, 1, 0] = lxy
-            L[i, 1, 1] = lyy
-        else:
-            M = np.array([[mxx, mxy, mxz], [mxy, myy, myz], [mxz, myz, mzz]])
-            _floored_inverse(M)  # 3D only: the one allocation, for eigh
-            L[i, :, :] = M
+    for i in prange(x.shape[0]):  # i as int64: a prange index is unsigned in the loop
+        _correction_one(np.int64(i), x, m, rho, h, kernel, lo, size, nc, start, hnear, L)
+
+
+@njit(cache=True)
+def _correction_one(i, x, m, rho, h, kernel, lo, size, nc, start, hnear, L):
+    """Particle i's row of ``correction_matrices``: a function of its own, so that the
+    parallel loop stays small (numba's parfor passes take compile time by the size of
+    the loop's body)."""
+    dim = len(nc)
+    ui = np.uint64(i)
+    xi, yi, zi = vector(x, i, dim)
+    hi = h[i]
+    mxx = mxy = myy = mxz = myz = mzz = 0.0
+    reach = search_radius(xi, yi, zi, hi, lo, size, nc, hnear)
+    block = rows_around(yi, zi, reach, lo, size, nc)
+    for row in range(block[2]):
+        first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
+        for j in range(np.uint64(first), np.uint64(end)):
+            if j == ui:
+                continue
+            xj, yj, zj = vector(x, j, dim)
+            dx = xi - xj
+            dy = yi - yj
+            r2 = dx * dx + dy * dy
+            dz = 0.0
+            if dim > 2:
+                dz = zi - zj
+                r2 += dz * dz
+            hij = 0.5 * (hi + h[j])
+            rs = SUPPORT * hij
+            if r2 >= rs * rs or r2 == 0.0:
+                continue
+            r = np.sqrt(r2)
+            ih = 1.0 / hij
+            # (x_j - x_i)^a dW/dx_i^b = -dx^a (dW/dr / r) dx^b
+            f = -(m[j] / rho[j]) * kernel_dwq(kernel, r * ih, ih, dim) / r
+            mxx += f * dx * dx
+            mxy += f * dx * dy
+            myy += f * dy * dy
+            if dim > 2:
+                mxz += f * dx * dz
+                myz += f * dy * dz
+                mzz += f * dz * dz
+    if dim == 1:
+        L[i, 0, 0] = 1.0 / max(mxx, EIGEN_FLOOR)
+    elif dim == 2:
+        lxx, lxy, lyy = _inverse_2x2(mxx, mxy, myy)
+        L[i, 0, 0] = lxx
+        L[i, 0, 1] = lxy
+        L[i, 1, 0] = lxy
+        L[i, 1, 1] = lyy
+    else:
+        M = np.array([[mxx, mxy, mxz], [mxy, myy, myz], [mxz, myz, mzz]])
+        _floored_inverse(M)  # 3D only: the one allocation, for eigh
+        L[i, :, :] = M

@@ -104,9 +104,10 @@ def mean_nearest_distance(x, a, b):
     return total / max(len(a), 1)
 
 
-def group_pair_counts(stats, group, a, b):
-    """Neighbour pairs between groups a and b: all, in tension, cut, partially coupled."""
-    return stats[group == a, b, :].sum(axis=0)
+def group_pair_counts(stats, members, b):
+    """Neighbour pairs between the particles ``members`` (of one group) and group b: all,
+    in tension, cut, partially coupled."""
+    return stats[members, b, :].sum(axis=0)
 
 
 @njit(cache=True, parallel=True)
@@ -121,29 +122,38 @@ def closest_pair_fraction(x, m, rho, h, lo, size, nc, start, order, hnear, out):
     spacing = np.empty(n)
     for i in prange(n):
         spacing[i] = (m[i] / rho[i]) ** (1.0 / dim)
-    for i in prange(n):
-        ui = np.uint64(i)
-        best = np.inf  # of (r_ij / d_ij)^2: one square root per particle, not per pair
-        di = spacing[i]
-        xi, yi, zi = vector(x, i, dim)
-        reach = search_radius(xi, yi, zi, h[i], lo, size, nc, hnear)
-        block = rows_around(yi, zi, reach, lo, size, nc)
-        for row in range(block[2]):
-            first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
-            for k in range(first, end):
-                j = np.uint64(order[k])  # unsigned: no wraparound on the loads (pair_rates)
-                if j == ui:
-                    continue
-                xj, yj, zj = vector(x, j, dim)
-                dx = xi - xj
-                dy = yi - yj
-                r2 = dx * dx + dy * dy
-                dz = 0.0
-                if dim > 2:
-                    dz = zi - zj
-                    r2 += dz * dz
-                rs = SUPPORT * 0.5 * (h[i] + h[j])
-                if r2 < rs * rs:
-                    dij = 0.5 * (di + spacing[j])
-                    best = min(best, r2 / (dij * dij))
-        out[i] = np.sqrt(best)
+    for i in prange(n):  # i as int64: a prange index is unsigned in the loop
+        out[i] = _closest_one(np.int64(i), x, h, spacing, lo, size, nc, start, order, hnear)
+
+
+@njit(cache=True)
+def _closest_one(i, x, h, spacing, lo, size, nc, start, order, hnear):
+    """Particle i's ``min_j r_ij / d_ij`` (``closest_pair_fraction``): a function of its
+    own, so that the parallel loop stays small (numba's parfor passes take compile time
+    by the size of the loop's body)."""
+    dim = len(nc)
+    ui = np.uint64(i)
+    best = np.inf  # of (r_ij / d_ij)^2: one square root per particle, not per pair
+    di = spacing[i]
+    xi, yi, zi = vector(x, i, dim)
+    reach = search_radius(xi, yi, zi, h[i], lo, size, nc, hnear)
+    block = rows_around(yi, zi, reach, lo, size, nc)
+    for row in range(block[2]):
+        first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
+        for k in range(first, end):
+            j = np.uint64(order[k])  # unsigned: no wraparound on the loads (pair_rates)
+            if j == ui:
+                continue
+            xj, yj, zj = vector(x, j, dim)
+            dx = xi - xj
+            dy = yi - yj
+            r2 = dx * dx + dy * dy
+            dz = 0.0
+            if dim > 2:
+                dz = zi - zj
+                r2 += dz * dz
+            rs = SUPPORT * 0.5 * (h[i] + h[j])
+            if r2 < rs * rs:
+                dij = 0.5 * (di + spacing[j])
+                best = min(best, r2 / (dij * dij))
+    return np.sqrt(best)

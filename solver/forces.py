@@ -19,10 +19,13 @@ and the other terms take it held in [0, 1] (docs/model.md section 5). Vectors an
 tensors are held in scalars padded to three dimensions (``components.py``), so the loop
 allocates nothing and serves 1, 2 and 3 dimensions. Physics a scene does not use arrives
 as ``None`` and is compiled out (docs/choices.md, "Neighbour search and memory locality").
-Both loops let LLVM fuse multiplies and adds (``fastmath={"contract"}``, 8 % of the pair
-pass; it assumes nothing of NaN or infinity, which the stability checks need), so that
-they decide ``r < 2 h_ij`` with the same roundings: on a lattice whose neighbours lie
-exactly at the support's edge, a fused ``r^2`` and an unfused one can disagree there.
+Each chunk's pass is a function of its own (``_pair_chunk``, ``_kernel_sum_chunk``) called
+from a small parallel loop: numba's parfor passes take compile time by the size of the
+loop's body, and this halves the compilation of a variant. Both chunk passes let LLVM
+fuse multiplies and adds (``fastmath={"contract"}``, 8 % of the pair pass; it assumes
+nothing of NaN or infinity, which the stability checks need), so that they decide
+``r < 2 h_ij`` with the same roundings: on a lattice whose neighbours lie exactly at the
+support's edge, a fused ``r^2`` and an unfused one can disagree there.
 """
 
 import numpy as np
@@ -56,7 +59,7 @@ def _chunk(t, nchunks, n):
     return t * n // nchunks, (t + 1) * n // nchunks
 
 
-@njit(cache=True, parallel=True, fastmath={"contract"})
+@njit(cache=True, parallel=True)
 def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kernel,
                alpha, beta, eps, lo, size, nc, start, order, hnear, coupling, astress,
                acc, dv, drho, de, grad, hoop_sums, nn, mumax, stats):
@@ -89,6 +92,22 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
     order, or ``None``) is the gradient correction of ``correction.py``: every pair term
     then uses ``(L_i + L_j)/2 grad W_ij``.
     """
+    for t in prange(acc.shape[0]):  # t as int64: a prange index is unsigned in the loop
+        _pair_chunk(np.int64(t), x, v, m, rho, h, p, c, sig, R, L, group, damage, kernel,
+                    alpha, beta, eps, lo, size, nc, start, hnear, coupling, astress, acc,
+                    grad, hoop_sums, stats)
+    for i in prange(x.shape[0]):
+        _sum_chunks(np.int64(i), nc, sig, group, continuity, rho, acc, order, dv, drho, de,
+                    grad, hoop_sums, nn, mumax, stats)
+
+
+@njit(cache=True, fastmath={"contract"})
+def _pair_chunk(t, x, v, m, rho, h, p, c, sig, R, L, group, damage, kernel, alpha, beta,
+                eps, lo, size, nc, start, hnear, coupling, astress, acc, grad, hoop_sums,
+                stats):
+    """Chunk t of ``pair_rates``: its particles' pairs, into ``acc[t]``. A function of its
+    own, so that the parallel loop stays small: numba's parfor passes take compile time
+    by the size of the loop's body."""
     n = x.shape[0]
     dim = len(nc)  # a compile-time constant: the branches on it fold away
     two_d = dim > 1
@@ -100,329 +119,340 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
     nchunks = acc.shape[0]
     ngroups = stats.shape[1] if group is not None else 0
     A, E, G, HS, NN, MU, ST, width = columns(dim, tensor, hoop_sums is not None, ngroups)
-    for t in prange(nchunks):
-        begin, end_i = _chunk(t, nchunks, n)
-        buf = acc[t]
-        for a in range(begin, n):  # rows before ``begin`` this chunk never writes
-            for k in range(width):
-                buf[a, k] = 0.0
-        for i in range(begin, end_i):
-            gi = -1
-            if group is not None:
-                gi = group[i]
-            xi, yi, zi = vector(x, i, dim)
-            vxi, vyi, vzi = vector(v, i, dim)
-            hi = h[i]
-            rhoi = rho[i]
-            ci = c[i]
-            mi = m[i]
-            areai = mi / rhoi  # i's area (volume) in j's kinematics
-            if sig is not None:
-                sxxi, sxyi, sxzi, syyi, syzi, szzi = symmetric(sig, i, dim)
-            else:
-                sxxi = -p[i] / (rhoi * rhoi)
-                sxyi = sxzi = syzi = 0.0
-                syyi = szzi = sxxi
-            if R is not None:
-                rxxi, rxyi, rxzi, ryyi, ryzi, rzzi = symmetric(R, i, dim)
-            if L is not None:
-                lxxi, lxyi, lxzi, lyyi, lyzi, lzzi = symmetric(L, i, dim)
-            ax = ay = az = 0.0
-            dei = 0.0
-            gxx = gxy = gxz = gyx = gyy = gyz = gzx = gzy = gzz = 0.0
-            er = eq = 0.0
-            count = 0
-            mmax = 0.0
-            reach = search_radius(xi, yi, zi, hi, lo, size, nc, hnear)
-            block = rows_around(yi, zi, reach, lo, size, nc)
-            for row in range(block[2]):
-                first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
-                # j unsigned: numba then drops the negative-index wraparound from each load
-                for j in range(np.uint64(max(first, i + 1)), np.uint64(end)):
-                    # z terms only under ``three_d``: 0 * a is not 0 for every a, so padding
-                    # with zeros would leave their arithmetic in the 1D and 2D code
-                    xj, yj, zj = vector(x, j, dim)
-                    dx = xi - xj
-                    dy = yi - yj
-                    r2 = dx * dx + dy * dy
-                    dz = 0.0
+    begin, end_i = _chunk(t, nchunks, n)
+    buf = acc[t]
+    for a in range(begin, n):  # rows before ``begin`` this chunk never writes
+        for k in range(width):
+            buf[a, k] = 0.0
+    for i in range(begin, end_i):
+        gi = -1
+        if group is not None:
+            gi = group[i]
+        xi, yi, zi = vector(x, i, dim)
+        vxi, vyi, vzi = vector(v, i, dim)
+        hi = h[i]
+        rhoi = rho[i]
+        ci = c[i]
+        mi = m[i]
+        areai = mi / rhoi  # i's area (volume) in j's kinematics
+        if sig is not None:
+            sxxi, sxyi, sxzi, syyi, syzi, szzi = symmetric(sig, i, dim)
+        else:
+            sxxi = -p[i] / (rhoi * rhoi)
+            sxyi = sxzi = syzi = 0.0
+            syyi = szzi = sxxi
+        if R is not None:
+            rxxi, rxyi, rxzi, ryyi, ryzi, rzzi = symmetric(R, i, dim)
+        if L is not None:
+            lxxi, lxyi, lxzi, lyyi, lyzi, lzzi = symmetric(L, i, dim)
+        ax = ay = az = 0.0
+        dei = 0.0
+        gxx = gxy = gxz = gyx = gyy = gyz = gzx = gzy = gzz = 0.0
+        er = eq = 0.0
+        count = 0
+        mmax = 0.0
+        reach = search_radius(xi, yi, zi, hi, lo, size, nc, hnear)
+        block = rows_around(yi, zi, reach, lo, size, nc)
+        for row in range(block[2]):
+            first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
+            # j unsigned: numba then drops the negative-index wraparound from each load
+            for j in range(np.uint64(max(first, i + 1)), np.uint64(end)):
+                # z terms only under ``three_d``: 0 * a is not 0 for every a, so padding
+                # with zeros would leave their arithmetic in the 1D and 2D code
+                xj, yj, zj = vector(x, j, dim)
+                dx = xi - xj
+                dy = yi - yj
+                r2 = dx * dx + dy * dy
+                dz = 0.0
+                if three_d:
+                    dz = zi - zj
+                    r2 += dz * dz
+                hij = 0.5 * (hi + h[j])
+                rs = SUPPORT * hij
+                if r2 >= rs * rs:
+                    continue
+                count += 1
+                buf[j, NN] += 1.0
+                if r2 == 0.0:
+                    continue  # coincident pair: the gradient vanishes by symmetry
+                r = np.sqrt(r2)
+                ih = 1.0 / hij
+                q = r * ih
+                fac = kernel_dwq(kernel, q, ih, dim) / r
+                gx = fac * dx
+                gy = fac * dy
+                gz = fac * dz if three_d else 0.0
+                if L is not None:  # symmetric in i and j: G_ij stays antisymmetric
+                    lxxj, lxyj, lxzj, lyyj, lyzj, lzzj = symmetric(L, j, dim)
+                    lxx = 0.5 * (lxxi + lxxj)
                     if three_d:
-                        dz = zi - zj
-                        r2 += dz * dz
-                    hij = 0.5 * (hi + h[j])
-                    rs = SUPPORT * hij
-                    if r2 >= rs * rs:
-                        continue
-                    count += 1
-                    buf[j, NN] += 1.0
-                    if r2 == 0.0:
-                        continue  # coincident pair: the gradient vanishes by symmetry
-                    r = np.sqrt(r2)
-                    ih = 1.0 / hij
-                    q = r * ih
-                    fac = kernel_dwq(kernel, q, ih, dim) / r
-                    gx = fac * dx
-                    gy = fac * dy
-                    gz = fac * dz if three_d else 0.0
-                    if L is not None:  # symmetric in i and j: G_ij stays antisymmetric
-                        lxxj, lxyj, lxzj, lyyj, lyzj, lzzj = symmetric(L, j, dim)
-                        lxx = 0.5 * (lxxi + lxxj)
-                        if three_d:
-                            lxy = 0.5 * (lxyi + lxyj)
-                            lxz = 0.5 * (lxzi + lxzj)
-                            lyy = 0.5 * (lyyi + lyyj)
-                            lyz = 0.5 * (lyzi + lyzj)
-                            lzz = 0.5 * (lzzi + lzzj)
-                            gx, gy, gz = (lxx * gx + lxy * gy + lxz * gz,
-                                          lxy * gx + lyy * gy + lyz * gz,
-                                          lxz * gx + lyz * gy + lzz * gz)
-                        elif two_d:
-                            lxy = 0.5 * (lxyi + lxyj)
-                            lyy = 0.5 * (lyyi + lyyj)
-                            gx, gy = lxx * gx + lxy * gy, lxy * gx + lyy * gy
-                        else:
-                            gx *= lxx
-                    vxj, vyj, vzj = vector(v, j, dim)
-                    dvx = vxi - vxj
-                    dvy = vyi - vyj
-                    vdotx = dvx * dx + dvy * dy
-                    dvz = 0.0
-                    if three_d:
-                        dvz = vzi - vzj
-                        vdotx += dvz * dz
-                    rhoj = rho[j]
-                    mj = m[j]
-                    pij = 0.0
-                    side_i = side_j = 0.0  # each one's share of pij (axisymmetry: hoop_sums)
-                    if vdotx < 0.0:
-                        mu = hij * vdotx / (r2 + eps * hij * hij)
-                        cbar = 0.5 * (ci + c[j])
-                        visc = -alpha * cbar * mu + beta * mu * mu
-                        if hoop_sums is None:
-                            pij = visc / (0.5 * (rhoi + rhoj))
-                        else:
-                            side_i = 0.5 * visc / rhoi
-                            side_j = 0.5 * visc / rhoj
-                            pij = side_i + side_j
-                        if -mu > mmax:
-                            mmax = -mu
-                        if -mu > buf[j, MU]:
-                            buf[j, MU] = -mu
-                    w = 1.0  # the stress term's weight
-                    wk = 1.0  # the other terms' (w held in [0, 1] when stress_only)
-                    if group is not None or damage is not None:
-                        gj = group[j] if group is not None else -1
-                        cross = gi >= 0 and gj >= 0 and gi != gj
-                        failed = False
-                        if damage is not None:
-                            failed = damage[i] >= 1.0 or damage[j] >= 1.0
-                        if cross or failed:
-                            tense = in_tension(criterion, i, j, dx / r, dy / r, dz / r, vdotx,
-                                               sig, rho, p, dim)
-                            w = pair_weight(tense, gi, gj, weights, objects, failed)
-                            wk = clipped(w) if stress_only else w
-                            if cross:
-                                si, sj = ST + NSTATS * gj, ST + NSTATS * gi
-                                buf[i, si + CROSS] += 1.0
-                                buf[j, sj + CROSS] += 1.0
-                                if tense:
-                                    buf[i, si + TENSION] += 1.0
-                                    buf[j, sj + TENSION] += 1.0
-                                if w == 0.0:
-                                    buf[i, si + CUT] += 1.0
-                                    buf[j, sj + CUT] += 1.0
-                                elif w != 1.0:
-                                    buf[i, si + PARTIAL] += 1.0
-                                    buf[j, sj + PARTIAL] += 1.0
-                    ratio = 1.0  # axisymmetry: rho_i / rho_j, see ``hoop_sums``
-                    if hoop_sums is not None:
-                        ratio = rhoi / rhoj
-                    if sig is not None:
-                        sxxj, sxyj, sxzj, syyj, syzj, szzj = symmetric(sig, j, dim)
-                        if hoop_sums is not None:
-                            sxx = sxxi * ratio + sxxj / ratio
-                            sxy = sxyi * ratio + sxyj / ratio
-                            syy = syyi * ratio + syyj / ratio
-                        else:
-                            sxx = sxxi + sxxj
-                            sxy = sxyi + sxyj
-                            syy = syyi + syyj
-                        sxz = sxzi + sxzj
-                        syz = syzi + syzj
-                        szz = szzi + szzj
+                        lxy = 0.5 * (lxyi + lxyj)
+                        lxz = 0.5 * (lxzi + lxzj)
+                        lyy = 0.5 * (lyyi + lyyj)
+                        lyz = 0.5 * (lyzi + lyzj)
+                        lzz = 0.5 * (lzzi + lzzj)
+                        gx, gy, gz = (lxx * gx + lxy * gy + lxz * gz,
+                                      lxy * gx + lyy * gy + lyz * gz,
+                                      lxz * gx + lyz * gy + lzz * gz)
+                    elif two_d:
+                        lxy = 0.5 * (lxyi + lxyj)
+                        lyy = 0.5 * (lyyi + lyyj)
+                        gx, gy = lxx * gx + lxy * gy, lxy * gx + lyy * gy
                     else:
-                        sxxj = -p[j] / (rhoj * rhoj)
-                        sxyj = sxzj = syzj = 0.0
-                        syyj = szzj = sxxj
+                        gx *= lxx
+                vxj, vyj, vzj = vector(v, j, dim)
+                dvx = vxi - vxj
+                dvy = vyi - vyj
+                vdotx = dvx * dx + dvy * dy
+                dvz = 0.0
+                if three_d:
+                    dvz = vzi - vzj
+                    vdotx += dvz * dz
+                rhoj = rho[j]
+                mj = m[j]
+                pij = 0.0
+                side_i = side_j = 0.0  # each one's share of pij (axisymmetry: hoop_sums)
+                if vdotx < 0.0:
+                    mu = hij * vdotx / (r2 + eps * hij * hij)
+                    cbar = 0.5 * (ci + c[j])
+                    visc = -alpha * cbar * mu + beta * mu * mu
+                    if hoop_sums is None:
+                        pij = visc / (0.5 * (rhoi + rhoj))
+                    else:
+                        side_i = 0.5 * visc / rhoi
+                        side_j = 0.5 * visc / rhoj
+                        pij = side_i + side_j
+                    if -mu > mmax:
+                        mmax = -mu
+                    if -mu > buf[j, MU]:
+                        buf[j, MU] = -mu
+                w = 1.0  # the stress term's weight
+                wk = 1.0  # the other terms' (w held in [0, 1] when stress_only)
+                if group is not None or damage is not None:
+                    gj = group[j] if group is not None else -1
+                    cross = gi >= 0 and gj >= 0 and gi != gj
+                    failed = False
+                    if damage is not None:
+                        failed = damage[i] >= 1.0 or damage[j] >= 1.0
+                    if cross or failed:
+                        tense = in_tension(criterion, i, j, dx / r, dy / r, dz / r, vdotx,
+                                           sig, rho, p, dim)
+                        w = pair_weight(tense, gi, gj, weights, objects, failed)
+                        wk = clipped(w) if stress_only else w
+                        if cross:
+                            si, sj = ST + NSTATS * gj, ST + NSTATS * gi
+                            buf[i, si + CROSS] += 1.0
+                            buf[j, sj + CROSS] += 1.0
+                            if tense:
+                                buf[i, si + TENSION] += 1.0
+                                buf[j, sj + TENSION] += 1.0
+                            if w == 0.0:
+                                buf[i, si + CUT] += 1.0
+                                buf[j, sj + CUT] += 1.0
+                            elif w != 1.0:
+                                buf[i, si + PARTIAL] += 1.0
+                                buf[j, sj + PARTIAL] += 1.0
+                ratio = 1.0  # axisymmetry: rho_i / rho_j, see ``hoop_sums``
+                if hoop_sums is not None:
+                    ratio = rhoi / rhoj
+                if sig is not None:
+                    sxxj, sxyj, sxzj, syyj, syzj, szzj = symmetric(sig, j, dim)
+                    if hoop_sums is not None:
                         sxx = sxxi * ratio + sxxj / ratio
-                        sxy = sxz = syz = 0.0
-                        syy = szz = sxx
-                    # the pair's stress, weighted: w sigma-terms + wk artificial stress
-                    sxx *= w
-                    sxy *= w
-                    syy *= w
-                    if three_d:
-                        sxz *= w
-                        syz *= w
-                        szz *= w
-                    work_r = 0.0
-                    if R is not None:
-                        f = kernel_wq(kernel, q, 1.0, dim) * iw_dp  # W_ij / W(dp), of q
-                        fn = (f * f) * (f * f) if an == 4.0 else f ** an  # pow is slow
-                        rxxj, rxyj, rxzj, ryyj, ryzj, rzzj = symmetric(R, j, dim)
-                        rxx = fn * (rxxi + rxxj)
-                        rxy = fn * (rxyi + rxyj)
-                        ryy = fn * (ryyi + ryyj)
-                        work_r = rxx * dvx * gx + rxy * (dvx * gy + dvy * gx) + ryy * dvy * gy
-                        sxx += wk * rxx
-                        sxy += wk * rxy
-                        syy += wk * ryy
-                        if three_d:
-                            rxz = fn * (rxzi + rxzj)
-                            ryz = fn * (ryzi + ryzj)
-                            rzz = fn * (rzzi + rzzj)
-                            work_r += (rxz * (dvx * gz + dvz * gx) + ryz * (dvy * gz + dvz * gy)
-                                       + rzz * dvz * gz)
-                            sxz += wk * rxz
-                            syz += wk * ryz
-                            szz += wk * rzz
-                    pk = wk * pij
-                    # the force on i per unit m_j, and on j per unit m_i reversed
-                    fx = (sxx - pk) * gx + sxy * gy
-                    fy = sxy * gx + (syy - pk) * gy
-                    if three_d:
-                        fx += sxz * gz
-                        fy += syz * gz
-                        fz = sxz * gx + syz * gy + (szz - pk) * gz
-                        az += mj * fz
-                        buf[j, A + 2] -= mi * fz
-                    ax += mj * fx
-                    buf[j, A] -= mi * fx
-                    if two_d:
-                        ay += mj * fy
-                        buf[j, A + 1] -= mi * fy
-                    vg = dvx * gx + dvy * gy
-                    if three_d:
-                        vg += dvz * gz
-                    # the work: each one's stress on the pair's strain, and its share of
-                    # the viscous and artificial-stress work
-                    if sig is not None:
-                        ti = sxxi * dvx * gx + sxyi * (dvx * gy + dvy * gx) + syyi * dvy * gy
-                        tj = sxxj * dvx * gx + sxyj * (dvx * gy + dvy * gx) + syyj * dvy * gy
-                        if three_d:
-                            ti += (sxzi * (dvx * gz + dvz * gx) + syzi * (dvy * gz + dvz * gy)
-                                   + szzi * dvz * gz)
-                            tj += (sxzj * (dvx * gz + dvz * gx) + syzj * (dvy * gz + dvz * gy)
-                                   + szzj * dvz * gz)
+                        sxy = sxyi * ratio + sxyj / ratio
+                        syy = syyi * ratio + syyj / ratio
                     else:
-                        ti = sxxi * vg
-                        tj = sxxj * vg
-                    shared = 0.5 * wk * (pij * vg - work_r)
-                    dei += mj * (shared - w * ratio * ti)
-                    buf[j, E] += mi * (shared - w * tj / ratio)
-                    wj = mj * wk / rhoj  # the areas (volumes) of the kinematics
-                    wi = areai * wk
-                    if tensor:
-                        gxx -= wj * dvx * gx
-                        buf[j, G] -= wi * dvx * gx
-                        if two_d:
-                            gxy -= wj * dvx * gy
-                            gyx -= wj * dvy * gx
-                            gyy -= wj * dvy * gy
-                            buf[j, G + 1] -= wi * dvx * gy
-                            buf[j, G + dim] -= wi * dvy * gx
-                            buf[j, G + dim + 1] -= wi * dvy * gy
-                        if three_d:
-                            gxz -= wj * dvx * gz
-                            gyz -= wj * dvy * gz
-                            gzx -= wj * dvz * gx
-                            gzy -= wj * dvz * gy
-                            gzz -= wj * dvz * gz
-                            buf[j, G + 2] -= wi * dvx * gz
-                            buf[j, G + 5] -= wi * dvy * gz
-                            buf[j, G + 6] -= wi * dvz * gx
-                            buf[j, G + 7] -= wi * dvz * gy
-                            buf[j, G + 8] -= wi * dvz * gz
-                    else:  # a fluid needs only the divergence
-                        gxx -= wj * vg
-                        buf[j, G] -= wi * vg
-                    if hoop_sums is not None:
-                        er += mj * (1.0 - ratio) * gx
-                        eq += mj * wk * side_i * gx
-                        buf[j, HS] -= mi * (1.0 - 1.0 / ratio) * gx
-                        buf[j, HS + 1] -= mi * wk * side_j * gx
-            buf[i, A] += ax
-            if two_d:
-                buf[i, A + 1] += ay
-            if three_d:
-                buf[i, A + 2] += az
-            buf[i, E] += dei
-            buf[i, G] += gxx
-            if tensor and two_d:
-                buf[i, G + 1] += gxy
-                buf[i, G + dim] += gyx
-                buf[i, G + dim + 1] += gyy
-            if tensor and three_d:
-                buf[i, G + 2] += gxz
-                buf[i, G + 5] += gyz
-                buf[i, G + 6] += gzx
-                buf[i, G + 7] += gzy
-                buf[i, G + 8] += gzz
-            if hoop_sums is not None:
-                buf[i, HS] += er
-                buf[i, HS + 1] += eq
-            buf[i, NN] += count
-            if mmax > buf[i, MU]:
-                buf[i, MU] = mmax
-    for i in prange(n):  # each particle's rows summed over the chunks, in chunk order
-        o = order[i]
-        last = 0  # the chunks that wrote row i: those that begin at or before it
-        while last + 1 < nchunks and _chunk(last + 1, nchunks, n)[0] <= i:
-            last += 1
-        for k in range(dim):
+                        sxx = sxxi + sxxj
+                        sxy = sxyi + sxyj
+                        syy = syyi + syyj
+                    sxz = sxzi + sxzj
+                    syz = syzi + syzj
+                    szz = szzi + szzj
+                else:
+                    sxxj = -p[j] / (rhoj * rhoj)
+                    sxyj = sxzj = syzj = 0.0
+                    syyj = szzj = sxxj
+                    sxx = sxxi * ratio + sxxj / ratio
+                    sxy = sxz = syz = 0.0
+                    syy = szz = sxx
+                # the pair's stress, weighted: w sigma-terms + wk artificial stress
+                sxx *= w
+                sxy *= w
+                syy *= w
+                if three_d:
+                    sxz *= w
+                    syz *= w
+                    szz *= w
+                work_r = 0.0
+                if R is not None:
+                    f = kernel_wq(kernel, q, 1.0, dim) * iw_dp  # W_ij / W(dp), of q
+                    fn = (f * f) * (f * f) if an == 4.0 else f ** an  # pow is slow
+                    rxxj, rxyj, rxzj, ryyj, ryzj, rzzj = symmetric(R, j, dim)
+                    rxx = fn * (rxxi + rxxj)
+                    rxy = fn * (rxyi + rxyj)
+                    ryy = fn * (ryyi + ryyj)
+                    work_r = rxx * dvx * gx + rxy * (dvx * gy + dvy * gx) + ryy * dvy * gy
+                    sxx += wk * rxx
+                    sxy += wk * rxy
+                    syy += wk * ryy
+                    if three_d:
+                        rxz = fn * (rxzi + rxzj)
+                        ryz = fn * (ryzi + ryzj)
+                        rzz = fn * (rzzi + rzzj)
+                        work_r += (rxz * (dvx * gz + dvz * gx) + ryz * (dvy * gz + dvz * gy)
+                                   + rzz * dvz * gz)
+                        sxz += wk * rxz
+                        syz += wk * ryz
+                        szz += wk * rzz
+                pk = wk * pij
+                # the force on i per unit m_j, and on j per unit m_i reversed
+                fx = (sxx - pk) * gx + sxy * gy
+                fy = sxy * gx + (syy - pk) * gy
+                if three_d:
+                    fx += sxz * gz
+                    fy += syz * gz
+                    fz = sxz * gx + syz * gy + (szz - pk) * gz
+                    az += mj * fz
+                    buf[j, A + 2] -= mi * fz
+                ax += mj * fx
+                buf[j, A] -= mi * fx
+                if two_d:
+                    ay += mj * fy
+                    buf[j, A + 1] -= mi * fy
+                vg = dvx * gx + dvy * gy
+                if three_d:
+                    vg += dvz * gz
+                # the work: each one's stress on the pair's strain, and its share of
+                # the viscous and artificial-stress work
+                if sig is not None:
+                    ti = sxxi * dvx * gx + sxyi * (dvx * gy + dvy * gx) + syyi * dvy * gy
+                    tj = sxxj * dvx * gx + sxyj * (dvx * gy + dvy * gx) + syyj * dvy * gy
+                    if three_d:
+                        ti += (sxzi * (dvx * gz + dvz * gx) + syzi * (dvy * gz + dvz * gy)
+                               + szzi * dvz * gz)
+                        tj += (sxzj * (dvx * gz + dvz * gx) + syzj * (dvy * gz + dvz * gy)
+                               + szzj * dvz * gz)
+                else:
+                    ti = sxxi * vg
+                    tj = sxxj * vg
+                shared = 0.5 * wk * (pij * vg - work_r)
+                dei += mj * (shared - w * ratio * ti)
+                buf[j, E] += mi * (shared - w * tj / ratio)
+                wj = mj * wk / rhoj  # the areas (volumes) of the kinematics
+                wi = areai * wk
+                if tensor:
+                    gxx -= wj * dvx * gx
+                    buf[j, G] -= wi * dvx * gx
+                    if two_d:
+                        gxy -= wj * dvx * gy
+                        gyx -= wj * dvy * gx
+                        gyy -= wj * dvy * gy
+                        buf[j, G + 1] -= wi * dvx * gy
+                        buf[j, G + dim] -= wi * dvy * gx
+                        buf[j, G + dim + 1] -= wi * dvy * gy
+                    if three_d:
+                        gxz -= wj * dvx * gz
+                        gyz -= wj * dvy * gz
+                        gzx -= wj * dvz * gx
+                        gzy -= wj * dvz * gy
+                        gzz -= wj * dvz * gz
+                        buf[j, G + 2] -= wi * dvx * gz
+                        buf[j, G + 5] -= wi * dvy * gz
+                        buf[j, G + 6] -= wi * dvz * gx
+                        buf[j, G + 7] -= wi * dvz * gy
+                        buf[j, G + 8] -= wi * dvz * gz
+                else:  # a fluid needs only the divergence
+                    gxx -= wj * vg
+                    buf[j, G] -= wi * vg
+                if hoop_sums is not None:
+                    er += mj * (1.0 - ratio) * gx
+                    eq += mj * wk * side_i * gx
+                    buf[j, HS] -= mi * (1.0 - 1.0 / ratio) * gx
+                    buf[j, HS + 1] -= mi * wk * side_j * gx
+        buf[i, A] += ax
+        if two_d:
+            buf[i, A + 1] += ay
+        if three_d:
+            buf[i, A + 2] += az
+        buf[i, E] += dei
+        buf[i, G] += gxx
+        if tensor and two_d:
+            buf[i, G + 1] += gxy
+            buf[i, G + dim] += gyx
+            buf[i, G + dim + 1] += gyy
+        if tensor and three_d:
+            buf[i, G + 2] += gxz
+            buf[i, G + 5] += gyz
+            buf[i, G + 6] += gzx
+            buf[i, G + 7] += gzy
+            buf[i, G + 8] += gzz
+        if hoop_sums is not None:
+            buf[i, HS] += er
+            buf[i, HS + 1] += eq
+        buf[i, NN] += count
+        if mmax > buf[i, MU]:
+            buf[i, MU] = mmax
+
+
+@njit(cache=True)
+def _sum_chunks(i, nc, sig, group, continuity, rho, acc, order, dv, drho, de, grad,
+                hoop_sums, nn, mumax, stats):
+    """Particle i's rows of ``acc`` summed over the chunks in chunk order, into its rates
+    (row ``order[i]``)."""
+    n = acc.shape[1]
+    nchunks = acc.shape[0]
+    dim = len(nc)
+    tensor = sig is not None or grad is not None
+    ngroups = stats.shape[1] if group is not None else 0
+    A, E, G, HS, NN, MU, ST, width = columns(dim, tensor, hoop_sums is not None, ngroups)
+    o = order[i]
+    last = 0  # the chunks that wrote row i: those that begin at or before it
+    while last + 1 < nchunks and _chunk(last + 1, nchunks, n)[0] <= i:
+        last += 1
+    for k in range(dim):
+        total = 0.0
+        for t in range(last + 1):
+            total += acc[t, i, A + k]
+        dv[o, k] = total
+    total = 0.0
+    for t in range(last + 1):
+        total += acc[t, i, E]
+    de[o] = total
+    div = 0.0
+    for a in range(dim if tensor else 1):
+        for b in range(dim if tensor else 1):
             total = 0.0
             for t in range(last + 1):
-                total += acc[t, i, A + k]
-            dv[o, k] = total
-        total = 0.0
-        for t in range(last + 1):
-            total += acc[t, i, E]
-        de[o] = total
-        div = 0.0
-        for a in range(dim if tensor else 1):
-            for b in range(dim if tensor else 1):
+                total += acc[t, i, G + a * dim + b]
+            if grad is not None:
+                grad[o, a, b] = total
+            if a == b:
+                div += total
+    if continuity:
+        drho[o] = -rho[i] * div
+    if hoop_sums is not None:
+        for k in range(2):
+            total = 0.0
+            for t in range(last + 1):
+                total += acc[t, i, HS + k]
+            hoop_sums[o, k] = total
+    total = 0.0
+    largest = 0.0
+    for t in range(last + 1):
+        total += acc[t, i, NN]
+        largest = max(largest, acc[t, i, MU])
+    nn[o] = int(total)
+    mumax[o] = largest
+    if group is not None:
+        for b in range(ngroups):
+            for k in range(NSTATS):
                 total = 0.0
                 for t in range(last + 1):
-                    total += acc[t, i, G + a * dim + b]
-                if grad is not None:
-                    grad[o, a, b] = total
-                if a == b:
-                    div += total
-        if continuity:
-            drho[o] = -rho[i] * div
-        if hoop_sums is not None:
-            for k in range(2):
-                total = 0.0
-                for t in range(last + 1):
-                    total += acc[t, i, HS + k]
-                hoop_sums[o, k] = total
-        total = 0.0
-        largest = 0.0
-        for t in range(last + 1):
-            total += acc[t, i, NN]
-            largest = max(largest, acc[t, i, MU])
-        nn[o] = int(total)
-        mumax[o] = largest
-        if group is not None:
-            for b in range(ngroups):
-                for k in range(NSTATS):
-                    total = 0.0
-                    for t in range(last + 1):
-                        total += acc[t, i, ST + NSTATS * b + k]
-                    stats[o, b, k] = int(total)
+                    total += acc[t, i, ST + NSTATS * b + k]
+                stats[o, b, k] = int(total)
 
 
-@njit(cache=True, parallel=True, fastmath={"contract"})  # as pair_rates: the same neighbours
+@njit(cache=True, parallel=True)
 def kernel_sum(x, v, m, h, rho, p, sig, group, damage, kernel, lo, size, nc, start, order,
                hnear, coupling, acc, rho_sum, nn):
     """``rho_sum_i = sum_j w_ij m_j W_ij`` (self term included; density method ``sum_mW``)
@@ -434,76 +464,94 @@ def kernel_sum(x, v, m, h, rho, p, sig, group, damage, kernel, lo, size, nc, sta
     The tension test of ``w_ij`` reads ``rho``, ``p`` and ``sig`` of the last evaluation
     (the density must be known before the pressure), so ``rho_sum`` must be another array.
     """
+    for t in prange(acc.shape[0]):  # t as int64, as in pair_rates
+        _kernel_sum_chunk(np.int64(t), x, v, m, h, rho, p, sig, group, damage, kernel, lo, size,
+                          nc, start, order, hnear, coupling, acc)
+    for a in prange(x.shape[0]):
+        _kernel_sum_total(np.int64(a), acc, order, rho_sum, nn)
+
+
+@njit(cache=True, fastmath={"contract"})
+def _kernel_sum_chunk(t, x, v, m, h, rho, p, sig, group, damage, kernel, lo, size, nc, start,
+                      order, hnear, coupling, acc):
+    """Chunk t of ``kernel_sum``, into ``acc[t]`` (a function of its own, as
+    ``_pair_chunk``)."""
     n = x.shape[0]
     dim = len(nc)  # compile-time, as in pair_rates
     weights, objects, criterion = coupling.weights, coupling.objects, coupling.criterion
     nchunks = acc.shape[0]
-    for t in prange(nchunks):
-        begin, end_a = _chunk(t, nchunks, n)
-        buf = acc[t]
-        for a in range(begin, n):
-            buf[a, 0] = 0.0
-            buf[a, 1] = 0.0
-        for a in range(begin, end_a):
-            i = np.uint64(order[a])  # unsigned: no wraparound on the loads (pair_rates)
-            gi = group[i] if group is not None else -1
-            xi, yi, zi = vector(x, i, dim)
-            hi = h[i]
-            mi = m[i]
-            total = mi * kernel_w(kernel, 0.0, hi, dim)
-            count = 0
-            reach = search_radius(xi, yi, zi, hi, lo, size, nc, hnear)
-            block = rows_around(yi, zi, reach, lo, size, nc)
-            for row in range(block[2]):
-                first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
-                for k in range(max(first, a + 1), end):
-                    j = np.uint64(order[k])
-                    xj, yj, zj = vector(x, j, dim)
-                    dx = xi - xj
-                    dy = yi - yj
-                    r2 = dx * dx + dy * dy
-                    dz = 0.0
-                    if dim > 2:
-                        dz = zi - zj
-                        r2 += dz * dz
-                    hij = 0.5 * (hi + h[j])
-                    rs = SUPPORT * hij
-                    if r2 < rs * rs:
-                        r = np.sqrt(r2)
-                        w = 1.0
-                        if (group is not None or damage is not None) and r > 0.0:
-                            gj = group[j] if group is not None else -1
-                            cross = gi >= 0 and gj >= 0 and gi != gj
-                            failed = False
-                            if damage is not None:
-                                failed = damage[i] >= 1.0 or damage[j] >= 1.0
-                            if cross or failed:
-                                vxi, vyi, vzi = vector(v, i, dim)
-                                vxj, vyj, vzj = vector(v, j, dim)
-                                vdotx = (vxi - vxj) * dx + (vyi - vyj) * dy
-                                if dim > 2:
-                                    vdotx += (vzi - vzj) * dz
-                                tense = in_tension(criterion, i, j, dx / r, dy / r, dz / r,
-                                                   vdotx, sig, rho, p, dim)
-                                w = pair_weight(tense, gi, gj, weights, objects, failed)
-                                if coupling.stress_only:
-                                    w = clipped(w)
-                        wkern = w * kernel_w(kernel, r, hij, dim)
-                        total += m[j] * wkern
-                        buf[k, 0] += mi * wkern
-                        count += 1
-                        buf[k, 1] += 1.0
-            buf[a, 0] += total
-            buf[a, 1] += count
-    for a in prange(n):
-        last = 0
-        while last + 1 < nchunks and _chunk(last + 1, nchunks, n)[0] <= a:
-            last += 1
-        total = 0.0
-        count = 0.0
-        for t in range(last + 1):
-            total += acc[t, a, 0]
-            count += acc[t, a, 1]
-        i = order[a]
-        rho_sum[i] = total
-        nn[i] = int(count)
+    begin, end_a = _chunk(t, nchunks, n)
+    buf = acc[t]
+    for a in range(begin, n):
+        buf[a, 0] = 0.0
+        buf[a, 1] = 0.0
+    for a in range(begin, end_a):
+        i = np.uint64(order[a])  # unsigned: no wraparound on the loads (pair_rates)
+        gi = group[i] if group is not None else -1
+        xi, yi, zi = vector(x, i, dim)
+        hi = h[i]
+        mi = m[i]
+        total = mi * kernel_w(kernel, 0.0, hi, dim)
+        count = 0
+        reach = search_radius(xi, yi, zi, hi, lo, size, nc, hnear)
+        block = rows_around(yi, zi, reach, lo, size, nc)
+        for row in range(block[2]):
+            first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
+            for k in range(max(first, a + 1), end):
+                j = np.uint64(order[k])
+                xj, yj, zj = vector(x, j, dim)
+                dx = xi - xj
+                dy = yi - yj
+                r2 = dx * dx + dy * dy
+                dz = 0.0
+                if dim > 2:
+                    dz = zi - zj
+                    r2 += dz * dz
+                hij = 0.5 * (hi + h[j])
+                rs = SUPPORT * hij
+                if r2 < rs * rs:
+                    r = np.sqrt(r2)
+                    w = 1.0
+                    if (group is not None or damage is not None) and r > 0.0:
+                        gj = group[j] if group is not None else -1
+                        cross = gi >= 0 and gj >= 0 and gi != gj
+                        failed = False
+                        if damage is not None:
+                            failed = damage[i] >= 1.0 or damage[j] >= 1.0
+                        if cross or failed:
+                            vxi, vyi, vzi = vector(v, i, dim)
+                            vxj, vyj, vzj = vector(v, j, dim)
+                            vdotx = (vxi - vxj) * dx + (vyi - vyj) * dy
+                            if dim > 2:
+                                vdotx += (vzi - vzj) * dz
+                            tense = in_tension(criterion, i, j, dx / r, dy / r, dz / r,
+                                               vdotx, sig, rho, p, dim)
+                            w = pair_weight(tense, gi, gj, weights, objects, failed)
+                            if coupling.stress_only:
+                                w = clipped(w)
+                    wkern = w * kernel_w(kernel, r, hij, dim)
+                    total += m[j] * wkern
+                    buf[k, 0] += mi * wkern
+                    count += 1
+                    buf[k, 1] += 1.0
+        buf[a, 0] += total
+        buf[a, 1] += count
+
+
+@njit(cache=True)
+def _kernel_sum_total(a, acc, order, rho_sum, nn):
+    """The a-th particle's (cell order) rows of ``acc`` summed over the chunks in chunk
+    order."""
+    n = acc.shape[1]
+    nchunks = acc.shape[0]
+    last = 0
+    while last + 1 < nchunks and _chunk(last + 1, nchunks, n)[0] <= a:
+        last += 1
+    total = 0.0
+    count = 0.0
+    for t in range(last + 1):
+        total += acc[t, a, 0]
+        count += acc[t, a, 1]
+    i = order[a]
+    rho_sum[i] = total
+    nn[i] = int(count)

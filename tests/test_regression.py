@@ -11,7 +11,12 @@ seed scenes were re-recorded at their new particle count. Issue 16 re-recorded e
 fingerprint: the pair pass computes each pair once and adds the terms per thread, which
 changes the order of the sums (its rates agree with the gather form's to 1e-12 on
 states that reach every branch, tests/test_pair_pass.py); the fingerprints are now of
-2 threads (``THREADS``)."""
+2 threads (``THREADS``). Re-recorded again in issue 16 for two round-off changes and
+nothing else (checked key by key): the group means of the history are one matrix
+product (``group_center_of_mass``, ``group_velocity``, ``com_distance``,
+``com_separation`` of the 62 grouped runs), and the three r-z runs, whose pair pass,
+compiled as a function of its own, fuses its multiplies and adds differently (their
+energies moved by 1e-16 to 1e-15 relative); every other value is bit for bit."""
 
 import json
 

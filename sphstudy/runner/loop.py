@@ -8,7 +8,8 @@ Samples are streamed, as they are taken, to ``OUT.part`` (see :func:`partial_pat
 renamed to ``OUT`` when the run ends: a file under the final name is always a finished
 run. An interrupted run (SIGINT, SIGTERM or a nearly full disk: at the end of its step;
 killed: at its last periodic dump) leaves ``OUT.part`` without a ``status``, readable up
-to its last sample, and a restart dump; ``resume=True`` continues them. (A write that
+to its last sample (killed: its last sync; the dump holds the records after it), and a
+restart dump; ``resume=True`` continues them. (A write that
 fails outright, as on a disk filled by someone else, may leave ``OUT.part`` unreadable.)
 """
 

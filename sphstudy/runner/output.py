@@ -5,10 +5,11 @@ dimension that their recorder appends to (:class:`Series`). The root carries CF-
 global attributes and the validated spec as JSON from the start, so the file alone says
 how it was made; the run summary (``status``, ``reason``, ...) is added at the end, so a
 file without ``status`` is a run that has not finished. The file is synced after every
-snapshot, every :data:`BATCH` history and probe records and before every restart dump;
-a run killed between two syncs leaves a file that reads whole up to the last. (HDF5 has
-no atomic commit: a kill inside a sync, a fraction of a millisecond, may leave that
-sync's last record unwritten.) A write that fails (a full disk, a file size limit) is a
+snapshot and every :data:`BATCH` history and probe records (a restart dump carries the
+records still buffered: ``Series.state``); a run killed between two syncs leaves a
+file that reads whole up to the last. (HDF5 has no atomic commit: a kill inside a
+sync, a fraction of a millisecond, may leave that sync's last record unwritten.) A
+write that fails (a full disk, a file size limit) is a
 :class:`~sphstudy.io.atomic.WriteError` naming the file.
 """
 
@@ -126,14 +127,28 @@ class Series:
         """Records in the file (a resumed run may find more than it has appended)."""
         return len(self.group.dimensions["time"])
 
-    def resume_at(self, count):
-        """Continue after the first ``count`` records (a restart dump's); later ones are
-        written again."""
+    def state(self):
+        """Where the series is, for a restart dump: the records in the file (``count``)
+        and, as stacked arrays (``pending.<name>``), those still buffered. A dump then
+        needs no write or sync of the result file, which costs more than the dump."""
+        out = {"count": self.count - len(self.pending)}
+        if self.pending:
+            out.update({f"pending.{name}": np.array([r[name] for r in self.pending])
+                        for name in self.pending[0]})
+        return out
+
+    def resume(self, saved):
+        """Continue after the file's first ``count`` records (a restart dump's
+        :meth:`state`; later ones are written again) with the dump's buffered records."""
+        count = int(saved["count"])
         if self.written() < count:
             raise SpecError([("", f"result file {self.results.path} holds {self.written()} "
                                   f"records in {self.group.path}, fewer than its restart "
                                   f"dump's {count}; start again without --resume")])
         self.count = count
+        pending = {k[len("pending."):]: v for k, v in saved.items() if k.startswith("pending.")}
+        for k in range(len(next(iter(pending.values()), ()))):
+            self.append({name: values[k] for name, values in pending.items()})
 
 
 class ResultFile:

@@ -52,11 +52,11 @@ class _Handler:
             self.cadence.taken(s.t)
 
     def state(self):
-        return {"next": self.cadence.next, "count": self.series.count}
+        return {"next": self.cadence.next, **self.series.state()}
 
     def resume(self, saved):
         self.cadence.next = float(saved["next"])
-        self.series.resume_at(int(saved["count"]))
+        self.series.resume(saved)
 
 
 class History(_Handler):
@@ -94,6 +94,12 @@ class Interfaces:
         centres of mass and velocities have no radial part (:meth:`_mean`)."""
         self.ngroups = ngroups
         self.axisymmetric = axisymmetric
+        # a run never changes groups or masses: each group's particles, and the masses
+        # that weigh its means (one matrix product per mean, not a mask per group)
+        self.members = [np.nonzero(state.group == g)[0] for g in range(ngroups)]
+        self.weights = np.zeros((ngroups, len(state.m)))
+        for g, idx in enumerate(self.members):
+            self.weights[g, idx] = state.m[idx] / state.m[idx].sum()
         self.pairs = [(a, b) for a in range(ngroups) for b in range(a + 1, ngroups)]
         self.names = [f"{names[a]}-{names[b]}" for a, b in self.pairs]
         if saved is not None:
@@ -126,10 +132,7 @@ class Interfaces:
     def _mean(self, s, values):
         """Mass-weighted mean per group (radial components 0 in an axisymmetric run, as
         for the bodies of revolution)."""
-        sums = np.array([(s.m[s.group == g, None] * values[s.group == g]).sum(axis=0)
-                         for g in range(self.ngroups)])
-        mass = np.array([s.m[s.group == g].sum() for g in range(self.ngroups)])
-        mean = sums / mass[:, None]
+        mean = self.weights @ values
         if self.axisymmetric:
             mean[:, 0] = 0.0
         return mean
@@ -137,7 +140,7 @@ class Interfaces:
     def measure(self, s):
         com = self._mean(s, s.x)
         dist = np.array([np.linalg.norm(com[a] - com[b]) for a, b in self.pairs])
-        counts = np.array([diagnostics.group_pair_counts(s.stats, s.group, a, b)
+        counts = np.array([diagnostics.group_pair_counts(s.stats, self.members[a], b)
                            for a, b in self.pairs])
         gap = np.array([self._gap(s.x, fa, fb) for fa, fb in self.facing])
         pairs0 = counts[:, CROSS] if self.pairs0 is None else self.pairs0
@@ -279,9 +282,9 @@ class Recorders:
             handler.sample(sim, wall, force)
         self.results.sync()  # once for all that was written
 
-    def flush(self):
-        """Write every buffered record to the file and sync it."""
-        self.results.flush()
+    def sync(self):
+        """Sync what was written to the file (buffered records stay buffered)."""
+        self.results.sync()
 
     def warnings(self):
         """What the user should know about the outputs (a probe left without particles)."""

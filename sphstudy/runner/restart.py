@@ -8,6 +8,7 @@ are in the result file, which a resumed run reopens. Its size is fixed by the sc
 by the length of the run.
 """
 
+import io
 import zipfile
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -16,7 +17,7 @@ import numpy as np
 
 from solver import State
 
-from ..io.atomic import atomic_path
+from ..io.atomic import write_bytes
 from ..spec import SpecError
 
 VERSION = 3
@@ -62,16 +63,17 @@ class Restart:
             self.next = (np.floor(t / self.interval + 1e-9) + 1.0) * self.interval
 
     def write(self, sim, monitor, recorders, wall):
-        """Dump, after writing out the recorders' buffers: the records a dump counts are in
-        the file."""
-        recorders.flush()
+        """Dump, after syncing the result file: the records a dump counts are in the file,
+        and those still buffered are in the dump (``Series.state``)."""
+        recorders.sync()
         arrays = {"version": VERSION, "spec": np.array(self.spec_json),
                   "min_dt": sim.num.min_dt, "wall": wall, "next": self.next}
         for prefix, part in (("state", sim.state.to_dict()), ("monitor", monitor.state()),
                              ("recorders", recorders.state())):
             arrays.update({f"{prefix}.{k}": v for k, v in part.items()})
-        with atomic_path(self.path) as tmp, open(tmp, "wb") as fh:
-            np.savez(fh, **arrays)
+        archive = io.BytesIO()  # zipfile seeks back over each entry: in memory, then one write
+        np.savez(archive, **arrays)
+        write_bytes(self.path, archive.getbuffer())
 
     def _unknown(self):
         return SpecError([("", f"restart file {self.path} has an unknown format")])
