@@ -31,3 +31,21 @@ def symmetric(a, i, dim):
     if dim == 2:
         return xx, a[i, 0, 1], 0.0, a[i, 1, 1], 0.0, 0.0
     return xx, a[i, 0, 1], a[i, 0, 2], a[i, 1, 1], a[i, 1, 2], a[i, 2, 2]
+
+
+@njit(cache=True, inline="always")
+def difference(xi, yi, zi, a, j, dim):
+    """``(xi, yi, zi)`` minus row j of the (N, dim) array ``a``; z is 0 below 3D, computed
+    from nothing."""
+    xj, yj, zj = vector(a, j, dim)
+    dz = zi - zj if dim > 2 else 0.0
+    return xi - xj, yi - yj, dz
+
+
+@njit(cache=True, inline="always")
+def dot(ax, ay, az, bx, by, bz, dim):
+    """``a . b`` of two padded vectors; the z terms only in 3D."""
+    total = ax * bx + ay * by
+    if dim > 2:
+        total += az * bz
+    return total

@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import SUPPORT, kernel_dwq
-from .components import vector
+from .components import difference, dot, vector
 from .neighbours import row_range, rows_around, search_radius
 
 #: Smallest eigenvalue of M that is inverted as it is (docs/choices.md, "Gradient correction").
@@ -84,14 +84,8 @@ def _correction_one(i, x, m, rho, h, kernel, lo, size, nc, start, hnear, L):
         for j in range(np.uint64(first), np.uint64(end)):
             if j == ui:
                 continue
-            xj, yj, zj = vector(x, j, dim)
-            dx = xi - xj
-            dy = yi - yj
-            r2 = dx * dx + dy * dy
-            dz = 0.0
-            if dim > 2:
-                dz = zi - zj
-                r2 += dz * dz
+            dx, dy, dz = difference(xi, yi, zi, x, j, dim)
+            r2 = dot(dx, dy, dz, dx, dy, dz, dim)
             hij = 0.5 * (hi + h[j])
             rs = SUPPORT * hij
             if r2 >= rs * rs or r2 == 0.0:

@@ -67,6 +67,19 @@ def in_tension(criterion, i, j, nx, ny, nz, vdotx, sig, rho, p, dim):
     return rho[i] * rho[i] * si + rho[j] * rho[j] * sj > 0.0
 
 
+@njit(cache=True)  # not inlined in numba's IR, as in_tension: ``group``, ``damage`` may be None
+def pair_kind(group, damage, i, j, gi):
+    """``(gj, cross, failed)`` of pair (i, j), i in group ``gi``: j's group (-1 without
+    groups), whether the two lie in different groups, whether either has failed. Only
+    such pairs can have a weight other than 1."""
+    gj = group[j] if group is not None else -1
+    cross = gi >= 0 and gj >= 0 and gi != gj
+    failed = False
+    if damage is not None:
+        failed = damage[i] >= 1.0 or damage[j] >= 1.0
+    return gj, cross, failed
+
+
 @njit(cache=True, inline="always")
 def pair_weight(tension, gi, gj, weights, objects, damaged):
     """``w_ij`` of a pair: ``weights[gi, gj]`` across groups in tension, 0 if failed and

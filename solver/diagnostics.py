@@ -5,7 +5,7 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import SUPPORT, kernel_w
-from .components import vector
+from .components import difference, dot, vector
 from .neighbours import row_range, rows_around, search_radius
 
 
@@ -144,14 +144,8 @@ def _closest_one(i, x, h, spacing, lo, size, nc, start, order, hnear):
             j = np.uint64(order[k])  # unsigned: no wraparound on the loads (pair_rates)
             if j == ui:
                 continue
-            xj, yj, zj = vector(x, j, dim)
-            dx = xi - xj
-            dy = yi - yj
-            r2 = dx * dx + dy * dy
-            dz = 0.0
-            if dim > 2:
-                dz = zi - zj
-                r2 += dz * dz
+            dx, dy, dz = difference(xi, yi, zi, x, j, dim)
+            r2 = dot(dx, dy, dz, dx, dy, dz, dim)
             rs = SUPPORT * 0.5 * (h[i] + h[j])
             if r2 < rs * rs:
                 dij = 0.5 * (di + spacing[j])

@@ -31,9 +31,10 @@ support's edge, a fused ``r^2`` and an unfused one can disagree there.
 import numpy as np
 from numba import njit, prange
 
-from .coupling import CROSS, CUT, NSTATS, PARTIAL, TENSION, clipped, in_tension, pair_weight
+from .coupling import (CROSS, CUT, NSTATS, PARTIAL, TENSION, clipped, in_tension, pair_kind,
+                       pair_weight)
 from .kernels import SUPPORT, kernel_dwq, kernel_w, kernel_wq
-from .components import symmetric, vector
+from .components import difference, dot, symmetric, vector
 from .neighbours import row_range, rows_around, search_radius
 
 
@@ -157,16 +158,8 @@ def _pair_chunk(t, x, v, m, rho, h, p, c, sig, R, L, group, damage, kernel, alph
             first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
             # j unsigned: numba then drops the negative-index wraparound from each load
             for j in range(np.uint64(max(first, i + 1)), np.uint64(end)):
-                # z terms only under ``three_d``: 0 * a is not 0 for every a, so padding
-                # with zeros would leave their arithmetic in the 1D and 2D code
-                xj, yj, zj = vector(x, j, dim)
-                dx = xi - xj
-                dy = yi - yj
-                r2 = dx * dx + dy * dy
-                dz = 0.0
-                if three_d:
-                    dz = zi - zj
-                    r2 += dz * dz
+                dx, dy, dz = difference(xi, yi, zi, x, j, dim)
+                r2 = dot(dx, dy, dz, dx, dy, dz, dim)
                 hij = 0.5 * (hi + h[j])
                 rs = SUPPORT * hij
                 if r2 >= rs * rs:
@@ -200,14 +193,8 @@ def _pair_chunk(t, x, v, m, rho, h, p, c, sig, R, L, group, damage, kernel, alph
                         gx, gy = lxx * gx + lxy * gy, lxy * gx + lyy * gy
                     else:
                         gx *= lxx
-                vxj, vyj, vzj = vector(v, j, dim)
-                dvx = vxi - vxj
-                dvy = vyi - vyj
-                vdotx = dvx * dx + dvy * dy
-                dvz = 0.0
-                if three_d:
-                    dvz = vzi - vzj
-                    vdotx += dvz * dz
+                dvx, dvy, dvz = difference(vxi, vyi, vzi, v, j, dim)
+                vdotx = dot(dvx, dvy, dvz, dx, dy, dz, dim)
                 rhoj = rho[j]
                 mj = m[j]
                 pij = 0.0
@@ -229,11 +216,7 @@ def _pair_chunk(t, x, v, m, rho, h, p, c, sig, R, L, group, damage, kernel, alph
                 w = 1.0  # the stress term's weight
                 wk = 1.0  # the other terms' (w held in [0, 1] when stress_only)
                 if group is not None or damage is not None:
-                    gj = group[j] if group is not None else -1
-                    cross = gi >= 0 and gj >= 0 and gi != gj
-                    failed = False
-                    if damage is not None:
-                        failed = damage[i] >= 1.0 or damage[j] >= 1.0
+                    gj, cross, failed = pair_kind(group, damage, i, j, gi)
                     if cross or failed:
                         tense = in_tension(criterion, i, j, dx / r, dy / r, dz / r, vdotx,
                                            sig, rho, p, dim)
@@ -499,31 +482,19 @@ def _kernel_sum_chunk(t, x, v, m, h, rho, p, sig, group, damage, kernel, lo, siz
             first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
             for k in range(max(first, a + 1), end):
                 j = np.uint64(order[k])
-                xj, yj, zj = vector(x, j, dim)
-                dx = xi - xj
-                dy = yi - yj
-                r2 = dx * dx + dy * dy
-                dz = 0.0
-                if dim > 2:
-                    dz = zi - zj
-                    r2 += dz * dz
+                dx, dy, dz = difference(xi, yi, zi, x, j, dim)
+                r2 = dot(dx, dy, dz, dx, dy, dz, dim)
                 hij = 0.5 * (hi + h[j])
                 rs = SUPPORT * hij
                 if r2 < rs * rs:
                     r = np.sqrt(r2)
                     w = 1.0
                     if (group is not None or damage is not None) and r > 0.0:
-                        gj = group[j] if group is not None else -1
-                        cross = gi >= 0 and gj >= 0 and gi != gj
-                        failed = False
-                        if damage is not None:
-                            failed = damage[i] >= 1.0 or damage[j] >= 1.0
+                        gj, cross, failed = pair_kind(group, damage, i, j, gi)
                         if cross or failed:
                             vxi, vyi, vzi = vector(v, i, dim)
-                            vxj, vyj, vzj = vector(v, j, dim)
-                            vdotx = (vxi - vxj) * dx + (vyi - vyj) * dy
-                            if dim > 2:
-                                vdotx += (vzi - vzj) * dz
+                            dvx, dvy, dvz = difference(vxi, vyi, vzi, v, j, dim)
+                            vdotx = dot(dvx, dvy, dvz, dx, dy, dz, dim)
                             tense = in_tension(criterion, i, j, dx / r, dy / r, dz / r,
                                                vdotx, sig, rho, p, dim)
                             w = pair_weight(tense, gi, gj, weights, objects, failed)

@@ -27,6 +27,7 @@ import xarray as xr
 
 import sphstudy
 from sphstudy.runner import partial_path, restart_path
+from sphstudy.runner.output import BATCH
 from sphstudy.spec.errors import SpecError
 from sphstudy.spec.loading import parse_spec
 from test_restart import SPHSTUDY, WALL_CLOCK_VARIABLES, _assert_same_result
@@ -87,12 +88,14 @@ def test_memory_does_not_grow_with_the_number_of_snapshots(tmp_path):
 
 
 class _DumpSizes:
-    """A progress callback recording the size of every new restart dump of `out`."""
+    """A progress callback reading every new restart dump of `out`: the bytes of its
+    arrays other than the buffered records, and how many history records it buffers."""
 
     def __init__(self, out: Path):
         self.path = restart_path(out)
         self.seen: tuple[int, int] | None = None
         self.sizes: list[int] = []
+        self.buffered: list[int] = []
         self.steps: list[int] = []
 
     def __call__(self, state: Any, max_time: float) -> None:
@@ -102,7 +105,10 @@ class _DumpSizes:
             return
         if (stat.st_ino, stat.st_mtime_ns) != self.seen:
             self.seen = (stat.st_ino, stat.st_mtime_ns)
-            self.sizes.append(stat.st_size)
+            with np.load(self.path) as dump:
+                self.sizes.append(sum(dump[k].nbytes for k in dump.files if ".pending." not in k))
+                self.buffered.append(len(dump["recorders.history.pending.time"])
+                                     if "recorders.history.pending.time" in dump.files else 0)
             self.steps.append(state.step)
 
 
@@ -116,6 +122,8 @@ def test_restart_dump_size_does_not_grow_with_the_run(tmp_path):
     assert sizes.sizes[-1] == sizes.sizes[0], \
         f"dump of step {sizes.steps[0]}: {sizes.sizes[0]} B; of step {sizes.steps[-1]}: " \
         f"{sizes.sizes[-1]} B"
+    # the history records a dump carries are those not yet written: at most one batch
+    assert 0 < max(sizes.buffered) <= BATCH and sizes.buffered[-1] < max(sizes.buffered)
     assert not restart_path(out).exists()
 
 
