@@ -254,10 +254,12 @@ def test_run_killed_at_a_random_moment_leaves_a_readable_file_and_resumes(tmp_pa
     a.close()
 
 
-@pytest.mark.parametrize("change", ["shape", "dtype", "region index", "mass"])
+@pytest.mark.parametrize("change", ["shape", "dtype", "region index", "mass", "buffered name",
+                                    "buffered shape", "buffered dtype", "buffered length"])
 def test_a_dump_whose_arrays_do_not_fit_the_scene_is_refused(tmp_path, change):
     """A crafted dump with its spec's JSON but arrays the compiled solver would index out of
-    bounds (a region index past the material table, a shorter position array) is refused."""
+    bounds (a region index past the material table, a shorter position array), or buffered
+    history records the result file's variables cannot take, is refused."""
     spec = parse_spec(tiny_spec())
     out = tmp_path / "b.nc"
 
@@ -275,11 +277,23 @@ def test_a_dump_whose_arrays_do_not_fit_the_scene_is_refused(tmp_path, change):
         data["state.mat"] = data["state.mat"].astype(np.float64)
     elif change == "region index":
         data["state.mat"] = np.full_like(data["state.mat"], 1000)
-    else:
+    elif change == "mass":
         data["state.m"] = 2.0 * data["state.m"]
+    else:
+        key = "recorders.history.pending.total_momentum"
+        assert key in data  # the dump buffers history records
+        if change == "buffered name":
+            data["recorders.history.pending.extra"] = data.pop(key)
+        elif change == "buffered shape":
+            data[key] = data[key][:, :1]
+        elif change == "buffered dtype":
+            data[key] = data[key].astype("U8")
+        else:
+            data[key] = data[key][:-1]
     with open(restart_path(out), "wb") as fh:
         np.savez(fh, **data)
-    reason = "does not hold the particles" if change in ("region index", "mass") \
-        else "has an unknown format"
+    reason = ("does not hold the particles" if change in ("region index", "mass")
+              else "buffered records do not fit" if change.startswith("buffered")
+              else "has an unknown format")
     with pytest.raises(SpecError, match=reason):
         sphstudy.run(spec, out, resume=True)

@@ -147,8 +147,26 @@ class Series:
                                   f"dump's {count}; start again without --resume")])
         self.count = count
         pending = {k[len("pending."):]: v for k, v in saved.items() if k.startswith("pending.")}
+        self._check_pending(pending)
         for k in range(len(next(iter(pending.values()), ()))):
             self.append({name: values[k] for name, values in pending.items()})
+
+    def _check_pending(self, pending):
+        """Refuse buffered records from a dump that the file's variables cannot take (a
+        crafted or foreign dump): numbers only, as many of each, at most a batch, and the
+        names and shapes of the group's variables along ``time`` once it has them."""
+        variables = {name: var for name, var in self.group.variables.items()
+                     if var.dimensions[:1] == ("time",)}
+        lengths = {v.shape[0] if v.ndim else 0 for v in pending.values()}
+        fits = (len(lengths) <= 1 and all(0 < k <= self.batch for k in lengths)
+                and all(v.dtype.kind in "biuf" for v in pending.values()))
+        if fits and pending and variables:
+            fits = set(pending) == set(variables) and all(
+                variables[name].shape[1:] == v.shape[1:] for name, v in pending.items())
+        if not fits:
+            raise SpecError([("", f"the restart dump's buffered records do not fit "
+                                  f"{self.group.path} of {self.results.path}; start again "
+                                  "without --resume")])
 
 
 class ResultFile:
