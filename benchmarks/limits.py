@@ -11,11 +11,11 @@
 
 Each is the best of five timings. ``python benchmarks/limits.py`` prints them as JSON:
 ``bench.py`` runs it in a process of its own, since its 384 MiB of arrays would
-otherwise stay in the peak memory its workers inherit. The pair pass's fraction of each is its measured rate
-over the limit: flops per pair counted from the code (``PAIR_FLOPS``) times pairs per
-second, and the bytes per pair it loads and stores (``PAIR_BYTES``) times pairs per
-second, over the bandwidth (an upper bound of the DRAM share: most of those bytes come
-from cache, since neighbours are adjacent in cell order).
+otherwise stay in the peak memory its workers inherit. The pair pass's fraction of each
+is its measured rate over the limit: flops per pair counted from the code
+(``PAIR_FLOPS``) times pairs per second, and the bytes per pair it loads and stores
+(``PAIR_BYTES``) times pairs per second, over the bandwidth (an upper bound of the DRAM
+share: most of those bytes come from cache, since neighbours are adjacent in cell order).
 """
 
 from __future__ import annotations

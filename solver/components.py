@@ -35,8 +35,8 @@ def symmetric(a, i, dim):
 
 @njit(cache=True, inline="always")
 def difference(xi, yi, zi, a, j, dim):
-    """``(xi, yi, zi)`` minus row j of the (N, dim) array ``a``; below 3D, z is 0 with no
-    arithmetic on the padded zeros."""
+    """``(xi, yi, zi)`` minus row j of the (N, dim) array ``a``; z is computed only in 3D
+    (0 below)."""
     xj, yj, zj = vector(a, j, dim)
     dz = zi - zj if dim > 2 else 0.0
     return xi - xj, yi - yj, dz
