@@ -22,6 +22,7 @@ from sphstudy.runner import run
 from sphstudy.spec import load_spec, parse_spec
 from sphstudy.spec.loading import file_kind
 from sphstudy.study import load_study
+from sphstudy.study.expand import case_key
 
 REPO = Path(__file__).resolve().parents[1]
 STUDIES = REPO / "studies"
@@ -51,6 +52,20 @@ def runs():
                 yield f"{rel}: {case.label()}", case.data
         elif kind == "run":
             yield rel, json.loads(load_spec(path).to_json())
+
+
+def fingerprints_by_name(runs):
+    """Name -> fingerprint of each of `runs`, each distinct run computed once: cases with
+    the same canonical spec (``case_key``: welded at any factor, a study case equal to a
+    run spec) are one run, as in a study."""
+    seen: dict[str, dict] = {}
+    result = {}
+    for name, data in runs:
+        key = case_key(parse_spec(data))
+        if key not in seen:
+            seen[key] = json.loads(json.dumps(fingerprint(data)))
+        result[name] = seen[key]
+    return result
 
 
 def _digest(values):
@@ -87,14 +102,7 @@ def fingerprint(data):
 
 
 def record():
-    seen = {}
-    result = {}
-    for name, data in runs():
-        key = json.dumps(data, sort_keys=True)
-        if key not in seen:
-            seen[key] = fingerprint(data)
-        result[name] = seen[key]
-        print(name, flush=True)
+    result = fingerprints_by_name(runs())
     RECORD.write_text(json.dumps(result, indent=1, sort_keys=True) + "\n")
 
 

@@ -22,7 +22,7 @@ import json
 
 import numba
 import pytest
-from regression_cases import RECORD, THREADS, fingerprint, runs
+from regression_cases import RECORD, THREADS, fingerprints_by_name, runs
 
 pytestmark = [pytest.mark.slow, pytest.mark.skipif(
     numba.config.NUMBA_NUM_THREADS < THREADS,
@@ -31,13 +31,7 @@ pytestmark = [pytest.mark.slow, pytest.mark.skipif(
 
 def test_every_run_in_studies_matches_its_recorded_fingerprint():
     recorded = json.loads(RECORD.read_text())
-    computed = {}
-    cache = {}
-    for name, data in runs():
-        key = json.dumps(data, sort_keys=True)
-        if key not in cache:
-            cache[key] = json.loads(json.dumps(fingerprint(data)))
-        computed[name] = cache[key]
+    computed = fingerprints_by_name(runs())
     assert sorted(computed) == sorted(recorded)
     differ = [name for name in recorded if computed[name] != recorded[name]]
     assert not differ, f"{len(differ)} runs changed, first: {differ[:3]}"
