@@ -28,11 +28,12 @@ REPO = Path(__file__).resolve().parents[1]
 STUDIES = REPO / "studies"
 RECORD = Path(__file__).parent / "data" / "regression" / "fingerprints.json"
 STEPS = 30
-#: Steps of a 1D or 2D scene with groups: far enough (about 20 us of the seed scene)
+#: Steps of a 1D or 2D scene with groups: far enough (about 15 us of the seed scene)
 #: that the plate has struck the cone and the interface has gone into tension, where the
-#: coupling acts. A 3D scene runs STEPS (its 60000 particles would take an hour to get
+#: coupling acts (in seed_partial.yaml 1090 tension pairs at step 800, 1250 at 1200,
+#: none before step 500). A 3D scene runs STEPS (its 60000 particles would take an hour to get
 #: there on 2 cores; the 3D coupling is held by tests/test_disconnect.py).
-GROUPED_STEPS = 1200
+GROUPED_STEPS = 800
 #: The thread count of the fingerprints: the pair pass adds each particle's terms per
 #: thread and then over the threads in order (solver/forces.py), so a result is exact
 #: for a given thread count, and differs at round-off between thread counts.

@@ -276,6 +276,25 @@ def test_3d_seed_scene_conserves_for_every_factor(f):
 
 
 @pytest.mark.slow
+@pytest.mark.long
+def test_3d_seed_three_calculations_keep_the_2d_order():
+    """The 3D seed scene's three runs to the report's 200 us at the tests' 0.15 cm (4.5
+    minutes on 2 cores, so in the long tier): as in
+    2D, welded gap < partial gap < disconnected gap, and the disconnected cone lifts off
+    (a gap of a tenth of a spacing or more, the groups' centres of mass drawn apart)."""
+    gap, separation = [], []
+    for name in ("seed_scene_3d.yaml", "seed_partial_3d.yaml", "seed_disconnected_3d.yaml"):
+        tree = sphstudy.run(_seed_3d(name, 2.0e-4))
+        assert tree.attrs["status"] == "completed", tree.attrs["reason"]
+        h = tree["history"].ds
+        gap.append(h.interface_gap.values[-1, 0] / tree.attrs["spacing"])
+        separation.append(h.com_separation.values[-1, 0])
+    welded, partial, disconnected = gap
+    assert welded < partial < disconnected and disconnected > 0.1
+    assert separation[2] > max(separation[:2])
+
+
+@pytest.mark.slow
 def test_3d_factor_zero_is_bit_identical_to_welded():
     """As in 2D: w = 1 applied by the pair loop to every pair changes nothing, in 3D."""
     scene = build_scene(_seed_3d("seed_scene_3d.yaml", 2.0e-5))

@@ -8,7 +8,7 @@ example may take more than 2 s. The examples are tallied per deck, mutation and 
 and printed when the module ends (`python -m pytest -q tests/test_fuzz_decks.py -s`).
 
 The default run is derandomized and keeps no database, so CI sees the same examples
-every time; the stress variant (`-m stress`, left out otherwise) runs 4,000.
+every time; the long variant (`-m long`, left out otherwise) runs 4,000.
 """
 
 from __future__ import annotations
@@ -262,7 +262,7 @@ def test_mutated_decks_import_or_are_refused_at_a_line(base, deck, kind, data):
 
 
 @pytest.mark.slow
-@pytest.mark.stress
+@pytest.mark.long
 @settings(max_examples=4000, **_SETTINGS)
 @given(**_CASES)
 def test_many_mutated_decks_import_or_are_refused_at_a_line(base, deck, kind, data):

@@ -10,8 +10,8 @@ bytes inserted or deleted, a line repeated, line endings changed, deep block nes
 appended). The mutant is written beside the original in a copy of ``studies/``, so that
 relative bases resolve, and judged by its loader, as ``sphstudy validate`` would.
 
-The default run has 300 examples, derandomized so that CI is reproducible; the stress
-tier (``-m stress``, left out otherwise) 5,000 new ones at random. ``pytest -s`` prints the count of examples per kind,
+The default run has 300 examples, derandomized so that CI is reproducible; the long
+tier (``-m long``, left out otherwise) 5,000 new ones at random. ``pytest -s`` prints the count of examples per kind,
 mutation and outcome; the last run's is also in the pytest cache (``sphstudy/fuzz_tally``).
 """
 
@@ -418,7 +418,7 @@ def test_fuzzed_specs_are_valid_or_spec_errors(kind, tree, tally):
 
 
 @pytest.mark.slow
-@pytest.mark.stress
+@pytest.mark.long
 @pytest.mark.parametrize("kind", KINDS)
 def test_many_fuzzed_specs_are_valid_or_spec_errors(kind, tree, tally):
     """Thousands of mutants, new ones every run."""

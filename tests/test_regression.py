@@ -16,7 +16,12 @@ nothing else (checked key by key): the group means of the history are one matrix
 product (``group_center_of_mass``, ``group_velocity``, ``com_distance``,
 ``com_separation`` of the 62 grouped runs), and the three r-z runs, whose pair pass,
 compiled as a function of its own, fuses its multiplies and adds differently (their
-energies moved by 1e-16 to 1e-15 relative); every other value is bit for bit."""
+energies moved by 1e-16 to 1e-15 relative); every other value is bit for bit. Then the
+runs with groups in 1D and 2D were shortened from 1200 to 800 steps (``GROUPED_STEPS``,
+for the suite's time) and re-recorded from the code that had just matched the 1200-step
+record: only they changed (46 names; the 13 copper runs, which end before step 800, did
+not). Cases with the same canonical spec are computed once; their recorded fingerprints
+agreed."""
 
 import json
 
