@@ -1,8 +1,9 @@
 """Fingerprints of every run in ``studies/``, for the results-unchanged test.
 
 Every run spec in ``studies/`` and every case of every study spec there runs for
-:data:`STEPS` steps (:data:`GROUPED_STEPS` with groups in 1D and 2D); its fingerprint is the final history record, the numeric summary
-(classification measures, verification errors) and a sha256 of each snapshot and probe
+:data:`STEPS` steps (:data:`GROUPED_STEPS` with groups in 1D and 2D), each distinct run
+once; its fingerprint is the final history record, the numeric summary (classification
+measures, verification errors) and a sha256 of each snapshot and probe
 variable. ``python tests/regression_cases.py`` writes them to :data:`RECORD`; the test
 compares a fresh computation with the recorded file, exactly.
 """
@@ -31,8 +32,8 @@ STEPS = 30
 #: Steps of a 1D or 2D scene with groups: far enough (about 15 us of the seed scene)
 #: that the plate has struck the cone and the interface has gone into tension, where the
 #: coupling acts (in seed_partial.yaml 1090 tension pairs at step 800, 1250 at 1200,
-#: none before step 500). A 3D scene runs STEPS (its 60000 particles would take an hour to get
-#: there on 2 cores; the 3D coupling is held by tests/test_disconnect.py).
+#: none before step 500). A 3D scene runs STEPS (its 60000 particles would take an hour
+#: to get there on 2 cores; the 3D coupling is held by tests/test_disconnect.py).
 GROUPED_STEPS = 800
 #: The thread count of the fingerprints: the pair pass adds each particle's terms per
 #: thread and then over the threads in order (solver/forces.py), so a result is exact

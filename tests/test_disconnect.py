@@ -279,9 +279,9 @@ def test_3d_seed_scene_conserves_for_every_factor(f):
 @pytest.mark.long
 def test_3d_seed_three_calculations_keep_the_2d_order():
     """The 3D seed scene's three runs to the report's 200 us at the tests' 0.15 cm (4.5
-    minutes on 2 cores, so in the long tier): as in
-    2D, welded gap < partial gap < disconnected gap, and the disconnected cone lifts off
-    (a gap of a tenth of a spacing or more, the groups' centres of mass drawn apart)."""
+    minutes on 2 cores, so in the long tier): as in 2D, welded gap < partial gap <
+    disconnected gap, and the disconnected cone lifts off (a gap of a tenth of a spacing
+    or more, the groups' centres of mass drawn apart)."""
     gap, separation = [], []
     for name in ("seed_scene_3d.yaml", "seed_partial_3d.yaml", "seed_disconnected_3d.yaml"):
         tree = sphstudy.run(_seed_3d(name, 2.0e-4))
