@@ -36,7 +36,8 @@ def symmetric(a, i, dim):
 @njit(cache=True, inline="always")
 def difference(xi, yi, zi, a, j, dim):
     """``(xi, yi, zi)`` minus row j of the (N, dim) array ``a``; z is computed only in 3D
-    (0 below)."""
+    (0 below: padding with zeros would keep the z arithmetic in 1D and 2D code, since
+    ``0 * a`` is not 0 for every a)."""
     xj, yj, zj = vector(a, j, dim)
     dz = zi - zj if dim > 2 else 0.0
     return xi - xj, yi - yj, dz
