@@ -72,8 +72,8 @@ class Mirror:
 
 
 @njit(cache=True, parallel=True)
-def hoop_terms(ring, hoop_sums, v, rho, p, S, damage, continuity, drho_planar, dv, de, drho,
-               hoop):
+def hoop_terms(ring, nn, hoop_sums, v, rho, p, S, damage, continuity, drho_planar, dv, de,
+               drho, hoop):
     """Add the hoop terms to the planar rates of each particle (in place).
 
     ``ring`` is :func:`ring_factor`'s ``2 pi r``; ``hoop_sums`` the pair loop's eta
@@ -98,6 +98,8 @@ def hoop_terms(ring, hoop_sums, v, rho, p, S, damage, continuity, drho_planar, d
     failure = damage.shape[0] == n
     for i in prange(n):
         g = hoop_sums[i, 0] / (ring[i] * rho[i])  # the SPH (d eta/dr) / eta, for 1/r
+        if nn[i] == 0:  # a ring alone: no pair sum to balance, and its own 1/r
+            g = 2.0 * np.pi / ring[i]
         rate = v[i, 0] * g
         s_tt = 0.0
         if strength and not (failure and damage[i] >= 1.0):

@@ -286,10 +286,11 @@ class Simulation:
         or (images present) new ones that ``_pair_pass`` copies back."""
         s = self.state
         grad = self._array("grad")
-        if n == len(s.m):
-            return Rates(s.dv, s.drho, s.de, grad, None, s.nn, s.mumax, s.stats)
+        hoop_sums = np.empty((n, 2)) if self.num.axisymmetric else None
+        if n == len(s.m):  # no images (a plane run, or no particle near the axis)
+            return Rates(s.dv, s.drho, s.de, grad, hoop_sums, s.nn, s.mumax, s.stats)
         return Rates(np.empty((n, s.dv.shape[1])), np.empty(n), np.empty(n),
-                     None if grad is None else np.empty((n,) + grad.shape[1:]), np.empty((n, 2)),
+                     None if grad is None else np.empty((n,) + grad.shape[1:]), hoop_sums,
                      np.empty(n, dtype=s.nn.dtype), np.empty(n),
                      np.empty((n if s.stats.shape[0] else 0,) + s.stats.shape[1:], s.stats.dtype))
 
@@ -333,11 +334,12 @@ class Simulation:
             return
         real = len(s.m)
         for name, a in zip(Rates._fields, out):
-            if name not in ("drho", "hoop_sums") and a is not None and a.shape[0]:
-                getattr(s, name)[...] = a[:real]
-        axisymmetry.hoop_terms(self._ring, out.hoop_sums[:real], s.v, s.rho, s.p, s.S, s.damage,
-                               not num.sum_density, out.drho[:real], s.dv, s.de, s.drho,
-                               self._hoop)
+            kept = getattr(s, name, None)
+            if name not in ("drho", "hoop_sums") and a is not None and a is not kept and a.shape[0]:
+                kept[...] = a[:real]
+        axisymmetry.hoop_terms(self._ring, s.nn, out.hoop_sums[:real], s.v, s.rho, s.p, s.S,
+                               s.damage, not num.sum_density, out.drho[:real], s.dv, s.de,
+                               s.drho, self._hoop)
 
     def _accumulators(self, n, width):
         """The pair loops' accumulators (``forces.py``): one per thread, of ``n`` rows and at

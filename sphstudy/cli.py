@@ -21,6 +21,7 @@ Exit codes:
 """
 
 import functools
+import math
 import os
 import signal
 import sys
@@ -318,6 +319,13 @@ def plot(
     projection: str = typer.Option(None, "--projection", metavar="AXIS",
                                    help="3D: draw every particle projected along AXIS (x, y or "
                                    "z), the nearest to the viewer on top; not with --slice."),
+    xlim: tuple[float, float] = typer.Option(None, "--xlim", metavar="MIN MAX",
+                                             help="Window of the panels' horizontal axis "
+                                             "(position units); only the particles inside "
+                                             "are drawn and set the colour scale."),
+    ylim: tuple[float, float] = typer.Option(None, "--ylim", metavar="MIN MAX",
+                                             help="Window of the vertical axis, as --xlim "
+                                             "(2D and 3D results)."),
     out_dir: Path = typer.Option(None, "-o", "--output-dir", help="Where to write the PNGs."),
 ):
     """Draw a run's snapshots (coloured by region, group or a variable) and its history; a
@@ -345,12 +353,16 @@ def plot(
     if thickness is not None and not (0 < thickness < float("inf")):  # nan fails too
         _error(f"--thickness: must be a positive length, got {thickness}")
         raise typer.Exit(EXIT_SPEC)
+    for name, lim in (("--xlim", xlim), ("--ylim", ylim)):
+        if lim is not None and not (all(map(math.isfinite, lim)) and lim[0] < lim[1]):
+            _error(f"{name}: give MIN MAX, finite and MIN < MAX; got {lim[0]} {lim[1]}")
+            raise typer.Exit(EXIT_SPEC)
     if not result.exists():
         _error(f"{result}: file not found")
         raise typer.Exit(EXIT_SPEC)
     try:
         paths = plot_result(result, out_dir=out_dir, color=color, times=time_, history=history,
-                            slice_at=slice_at, thickness=thickness,
+                            ax_limits=(xlim, ylim), slice_at=slice_at, thickness=thickness,
                             projection=projection.strip().lower() if projection else None)
     except (OSError, ValueError) as exc:  # not a netCDF file, or not a result's
         _error(f"{result}: {_first_line(exc)}")

@@ -343,7 +343,10 @@ def plot_snapshots(tree: Any, color: str = "region", times: Sequence[float] | fl
     index; default the first). `times` are simulated times (the nearest snapshot is
     drawn); default all snapshots, at most six spread evenly. `ax_limits` is
     ``((hmin, hmax), (vmin, vmax))`` in position units for the panel's horizontal and
-    vertical axes; default the extent of the drawn particles, shared by all panels.
+    vertical axes (either may be None; a 1D panel takes the horizontal only): only the
+    particles inside are drawn and set the colour scale, so that a window can leave out
+    a particle flung far away. Default the extent of the drawn particles, shared by all
+    panels.
 
     1D runs are drawn as the variable against x, 2D runs in the x-y plane. An axisymmetric
     run (root attribute ``geometry``; x is the radius r, y the axis) is drawn mirrored,
@@ -439,6 +442,15 @@ def plot_snapshots(tree: Any, color: str = "region", times: Sequence[float] | fl
         flip = np.array([mirror_sign(a.lower()) for a in axis_names])  # (-1, 1): x -> -x
         pos = np.concatenate([pos, pos * flip], axis=1)
         drawn = [np.concatenate([d, d + nparticle]) for d in drawn]
+    limits = list(ax_limits) if ax_limits is not None else []
+    limits += [None] * (2 - len(limits))
+    window = [(a, lim) for a, lim in ((h, limits[0]), (v, limits[1]))
+              if a is not None and lim is not None]
+    if window:  # only what the window shows, so that it sets the colour scale too
+        drawn = [d[np.all([(lo <= p[d, a]) & (p[d, a] <= hi) for a, (lo, hi) in window], axis=0)]
+                 for p, d in zip(pos, drawn)]
+        if not any(len(d) for d in drawn):
+            raise ValueError("no particle lies within the window at the drawn times")
     every = np.unique(np.concatenate(drawn)) if drawn else np.zeros(0, dtype=int)
 
     # Colour data.
@@ -478,15 +490,12 @@ def plot_snapshots(tree: Any, color: str = "region", times: Sequence[float] | fl
 
     # Extent and layout.
     two = v is not None
-    if ax_limits is not None:
-        (x0, x1), (y0, y1) = ax_limits if two else (ax_limits[0], (0.0, 1.0))
-    else:
-        cols_hv = [h, v] if two else [h]
-        shown_pos = np.concatenate([pos[k][d][:, cols_hv] for k, d in enumerate(drawn)])
-        lo, hi = shown_pos.min(axis=0), shown_pos.max(axis=0)
-        pad = 1.5 * spacing
-        x0, x1 = lo[0] - pad, hi[0] + pad
-        y0, y1 = (lo[1] - pad, hi[1] + pad) if two else (0.0, 1.0)
+    cols_hv = [h, v] if two else [h]
+    shown_pos = np.concatenate([pos[k][d][:, cols_hv] for k, d in enumerate(drawn)])
+    lo, hi = shown_pos.min(axis=0), shown_pos.max(axis=0)
+    pad = 1.5 * spacing
+    x0, x1 = limits[0] or (lo[0] - pad, hi[0] + pad)
+    y0, y1 = (limits[1] or (lo[1] - pad, hi[1] + pad)) if two else (0.0, 1.0)
     n = len(picked)
     aspect = (x1 - x0) / (y1 - y0) if two and y1 > y0 else 1.6
     rows, cols = _grid(n, aspect) if two else (n, 1)
@@ -669,20 +678,23 @@ def plot_history(tree: Any, variables: Sequence[str] | str = DEFAULT_HISTORY) ->
 def plot_result(path: str | Path, out_dir: str | Path | None = None, color: str = "region",
                 times: Sequence[float] | None = None, history: Sequence[str] | None = None,
                 fmt: str = "png", *, slice_at: tuple[str, float] | str | None = None,
-                thickness: float | None = None, projection: str | None = None) -> list[Path]:
+                thickness: float | None = None, projection: str | None = None,
+                ax_limits: Sequence[Sequence[float] | None] | None = None) -> list[Path]:
     """Write the figures of result file `path`; return their paths.
 
     ``<stem>_snapshots_<color><view>.<fmt>`` (see :func:`plot_snapshots`, which takes
-    `slice_at`, `thickness` and `projection` for a 3D result; `<view>` is empty for the
-    default view and names an asked one: ``_slice_x0.1``, ``_projection_z``, see
-    :func:`view_suffix`; skipped when the file holds no snapshots) and
+    `ax_limits`, and `slice_at`, `thickness` and `projection` for a 3D result; `<view>` is
+    empty for the default view and names an asked one: ``_slice_x0.1``,
+    ``_projection_z``, see :func:`view_suffix`; skipped when the file holds no
+    snapshots) and
     ``<stem>_history.<fmt>`` (the `history` variables, default kinetic, internal and total
     energy; skipped when the file holds no history) go into `out_dir` (created if
     needed; default the file's folder). Both figures are drawn before either is written,
     so a ValueError (an unknown variable, a slice of a 2D result) leaves nothing behind.
     Existing figures of those names are overwritten. Matches ``sphstudy plot RESULT.nc
     [--color VAR] [--time T ...] [--history VAR ...] [--slice AXIS=OFFSET [--thickness D]
-    | --projection AXIS] [-o DIR]``; an empty `times` or `history` means the default.
+    | --projection AXIS] [--xlim A B] [--ylim A B] [-o DIR]``; an empty `times` or
+    `history` means the default.
     """
     path = Path(path)
     out = Path(out_dir) if out_dir is not None else path.parent
@@ -692,7 +704,8 @@ def plot_result(path: str | Path, out_dir: str | Path | None = None, color: str 
         snaps = _group(tree, "snapshots")
         if "position" in snaps and snaps.sizes.get("time", 0) > 0:
             fig = plot_snapshots(tree, color=color, times=list(times) if times else None,
-                                 slice_at=slice_at, thickness=thickness, projection=projection)
+                                 ax_limits=ax_limits, slice_at=slice_at, thickness=thickness,
+                                 projection=projection)
             name = f"{path.stem}_snapshots_{color}{view_suffix(slice_at, projection)}.{fmt}"
             figures.append((out / name, fig))
         elif slice_at is not None or projection is not None or thickness is not None:

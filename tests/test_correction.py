@@ -60,23 +60,27 @@ def _rates(x, v, sig, p, correct, rho=None):
     return out, m, corrections
 
 
-@pytest.mark.parametrize("dim, n", [(1, 40), (2, 20), (3, 15)])
-def test_linear_velocity_gradient_is_exact_in_the_interior(dim, n):
+@pytest.mark.parametrize("dim, n, solid", [(1, 40, False), (1, 40, True), (2, 20, True),
+                                           (3, 15, True)])
+def test_linear_velocity_gradient_is_exact_in_the_interior(dim, n, solid):
     """A linear field v = A x: the corrected gradient is A to round-off wherever i and all
     its neighbours have full kernels; the uncorrected one misses by the kernel's moment
-    deficit (1.2 % for the cubic spline at h = 1.5 spacings)."""
+    deficit (1.2 % for the cubic spline at h = 1.5 spacings). For a solid (a zero stress
+    here) and, corrected, for a fluid that keeps its gradient: the pair loop's variants
+    that the other tests compile too (each variant costs 8-10 s of compilation)."""
     x = _lattice(dim, n)
     A = np.array([[0.3, -1.1, 0.4], [0.7, 0.2, -0.5], [-0.6, 0.9, 0.1]])[:dim, :dim]
     v = x @ A.T
     p = np.zeros(len(x))
+    sig = np.zeros((len(x), dim, dim)) if solid else None
     interior = np.all((x >= 4 * H_OVER_DX) & (x <= n - 1 - 4 * H_OVER_DX), axis=1)
     assert interior.sum() >= 4
     errors = {}
-    for correct in (False, True):
-        out, _, _ = _rates(x, v, None, p, correct)
+    for correct in (False, True) if solid else (True,):
+        out, _, _ = _rates(x, v, sig, p, correct)
         errors[correct] = np.abs(out["grad"][interior] - A).max() / np.abs(A).max()
     assert errors[True] < 1e-12
-    assert errors[False] > 5e-3
+    assert errors.get(False, 1.0) > 5e-3
 
 
 @pytest.mark.parametrize("dim, side", [(2, 14), (3, 8)])

@@ -261,10 +261,10 @@ def _seed_3d(name, max_time, **update):
     return sphstudy.parse_spec({**data, **update})
 
 
-@pytest.mark.parametrize("f", [*(pytest.param(f, marks=pytest.mark.slow) for f in (-1.0, 0.0, 1.0, 2.0, 5.0)), 0.5])
+@pytest.mark.parametrize("f", [*(pytest.param(f, marks=pytest.mark.slow) for f in (-1.0, 1.0, 2.0, 5.0)), 0.5])
 def test_3d_seed_scene_conserves_for_every_factor(f):
     """The 3D seed scene over 20 us (the rod strikes at 7 us): momentum to 1e-12 and
-    energy to 1e-3 at every factor."""
+    energy to 1e-3 at every factor (factor 0, the welded run, in the next test)."""
     spec = _seed_3d("seed_partial_3d.yaml", 2.0e-5, coupling={"mode": "partial", "factor": f})
     tree = sphstudy.run(spec)
     assert tree.attrs["status"] == "completed", tree.attrs["reason"]
@@ -294,17 +294,30 @@ def test_3d_seed_three_calculations_keep_the_2d_order():
     assert separation[2] > max(separation[:2])
 
 
+def _totals(s):
+    """Total momentum and total energy of a state."""
+    return s.m @ s.v, s.m @ (0.5 * (s.v * s.v).sum(axis=1) + s.e)
+
+
 @pytest.mark.slow
-def test_3d_factor_zero_is_bit_identical_to_welded():
-    """As in 2D: w = 1 applied by the pair loop to every pair changes nothing, in 3D."""
+def test_3d_factor_zero_is_bit_identical_to_welded_and_conserves():
+    """As in 2D: w = 1 applied by the pair loop to every pair changes nothing, in 3D. The
+    welded run (factor 0's, whose all-ones table the pair loop skips) conserves as the
+    last test asks of every factor, at every step."""
     scene = build_scene(_seed_3d("seed_scene_3d.yaml", 2.0e-5))
     sims = [Simulation(copy.deepcopy(scene.state), scene.table, copy.deepcopy(scene.numerics),
                        coupling) for coupling in (scene.coupling,
                                                    scene.coupling._replace(objects=True))]
-    for sim in sims:
+    p0, e0 = _totals(scene.state)
+    for k, sim in enumerate(sims):
         sim.initialise()
         while sim.state.t < 2.0e-5:
             sim.step(2.0e-5)
+            assert sim.status is None, sim.status
+            if k == 0:
+                p, e = _totals(sim.state)
+                assert np.abs(p - p0).max() <= 1e-12 * np.linalg.norm(p0)
+                assert abs(e - e0) <= 1e-3 * e0
     a, b = (sim.state for sim in sims)
     assert a.stats[:, :, TENSION].sum() > 0  # weighted pairs there were
     for name in ("x", "v", "rho", "e", "h", "S", "stats"):

@@ -225,3 +225,15 @@ def test_cli_plot_writes_pngs_and_names_a_missing_variable(tiny_result, tmp_path
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     bad = cli("plot", out, "--color", "damage", "-o", tmp_path)
     assert bad.exit_code == 1 and "pressure" in bad.output  # names what is available
+
+
+def test_cli_plot_window_is_checked_and_passed_on(tiny_result, tmp_path, cli):
+    out, _ = tiny_result
+    for args in (("--xlim", "1", "0"), ("--ylim", "0", "nan")):
+        bad = cli("plot", out, *args, "-o", tmp_path)
+        assert bad.exit_code == 1 and args[0] in bad.output and "MIN < MAX" in bad.output
+    assert not list(tmp_path.glob("*.png"))
+    empty = cli("plot", out, "--xlim", "50", "60", "-o", tmp_path)
+    assert empty.exit_code == 1 and "window" in empty.output
+    ok = cli("plot", out, "--xlim", "-1", "1", "--ylim", "-1", "1", "-o", tmp_path)
+    assert ok.exit_code == 0, ok.output
