@@ -204,16 +204,16 @@ def test_an_eulerian_probe_on_the_axis_sees_both_halves_of_its_kernel():
 def test_a_ring_alone_thins_as_it_expands():
     """A ring with no neighbour (a particle flung off a surface) has no pair sums to
     measure 1/r with: it takes its own, so that its density follows rho r = const as its
-    radius grows, its area m / eta and so its h stay fixed, and the hoop tension slows
-    it with the energy conserved. (With the pair sums' 1/r, zero here, rho and the
+    radius grows, its area m / eta and so its h stay fixed, and the hoop tension (the
+    pressure's and the deviator's) slows it with the energy conserved. (With the pair sums' 1/r, zero here, rho and the
     pressure stayed frozen and h shrank as r^-1/2: the time step collapsed.) No ring is
     near the axis, so the pair pass has no mirror image, which an r-z run must allow."""
     r0, v0, dx = 0.5, 1.0e4, 0.01
     table = material_row(rho0=RHO0, c0=C0, s=1.4, gamma0=1.97, gamma1=0.0,
-                         pmin=-1.0e12, shear_modulus=0.0, yield_stress=0.0)[None]
+                         pmin=-1.0e12, shear_modulus=G, yield_stress=Y)[None]
     state = State.create(np.array([[r0, 0.0]]), np.array([[v0, 0.0]]), [RHO0], [0.0],
                          [2.0 * np.pi * r0 * RHO0 * dx**2], [0], h=[1.5 * dx],
-                         strength=False, keep_grad=False, track_plastic=False)
+                         strength=True, keep_grad=False, track_plastic=False)
     sim = Simulation(state, table, Numerics(dim=2, spacing=dx, axisymmetric=True))
     sim.initialise()
     s = sim.state
@@ -226,4 +226,5 @@ def test_a_ring_alone_thins_as_it_expands():
     assert s.rho[0] * r == pytest.approx(RHO0 * r0, rel=1e-6)
     assert s.h[0] == pytest.approx(h0, rel=1e-6)
     assert s.p[0] < 0.0 and s.v[0, 0] < v0
+    assert s.S[0, 0, 0] < 0.0 < -(s.S[0, 0, 0] + s.S[0, 1, 1])  # stretched in the hoop
     assert s.m[0] * (0.5 * s.v[0, 0]**2 + s.e[0]) == pytest.approx(e0, rel=1e-6)
