@@ -334,8 +334,9 @@ class Simulation:
             return
         real = len(s.m)
         for name, a in zip(Rates._fields, out):
-            kept = getattr(s, name, None)
-            if name not in ("drho", "hoop_sums") and a is not None and a is not kept and a.shape[0]:
+            kept = getattr(s, name, None)  # the state's own array: written in place already
+            if name not in ("drho", "hoop_sums") and a is not None and a is not kept \
+                    and a.shape[0]:
                 kept[...] = a[:real]
         axisymmetry.hoop_terms(self._ring, s.nn, out.hoop_sums[:real], s.v, s.rho, s.p, s.S,
                                s.damage, not num.sum_density, out.drho[:real], s.dv, s.de,

@@ -343,7 +343,7 @@ def plot_snapshots(tree: Any, color: str = "region", times: Sequence[float] | fl
     index; default the first). `times` are simulated times (the nearest snapshot is
     drawn); default all snapshots, at most six spread evenly. `ax_limits` is
     ``((hmin, hmax), (vmin, vmax))`` in position units for the panel's horizontal and
-    vertical axes (either may be None; a 1D panel takes the horizontal only): only the
+    vertical axes (either may be None; a 1D result takes the horizontal only): only the
     particles inside are drawn and set the colour scale, so that a window can leave out
     a particle flung far away. Default the extent of the drawn particles, shared by all
     panels.
@@ -444,6 +444,8 @@ def plot_snapshots(tree: Any, color: str = "region", times: Sequence[float] | fl
         drawn = [np.concatenate([d, d + nparticle]) for d in drawn]
     limits = list(ax_limits) if ax_limits is not None else []
     limits += [None] * (2 - len(limits))
+    if v is None and limits[1] is not None:
+        raise ValueError("a 1D result is drawn against x alone: it takes no vertical window")
     window = [(a, lim) for a, lim in ((h, limits[0]), (v, limits[1]))
               if a is not None and lim is not None]
     if window:  # only what the window shows, so that it sets the colour scale too
@@ -686,10 +688,9 @@ def plot_result(path: str | Path, out_dir: str | Path | None = None, color: str 
     `ax_limits`, and `slice_at`, `thickness` and `projection` for a 3D result; `<view>` is
     empty for the default view and names an asked one: ``_slice_x0.1``,
     ``_projection_z``, see :func:`view_suffix`; skipped when the file holds no
-    snapshots) and
-    ``<stem>_history.<fmt>`` (the `history` variables, default kinetic, internal and total
-    energy; skipped when the file holds no history) go into `out_dir` (created if
-    needed; default the file's folder). Both figures are drawn before either is written,
+    snapshots) and ``<stem>_history.<fmt>`` (the `history` variables, default kinetic,
+    internal and total energy; skipped when the file holds no history) go into `out_dir`
+    (created if needed; default the file's folder). Both figures are drawn before either is written,
     so a ValueError (an unknown variable, a slice of a 2D result) leaves nothing behind.
     Existing figures of those names are overwritten. Matches ``sphstudy plot RESULT.nc
     [--color VAR] [--time T ...] [--history VAR ...] [--slice AXIS=OFFSET [--thickness D]

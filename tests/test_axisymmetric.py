@@ -205,9 +205,10 @@ def test_a_ring_alone_thins_as_it_expands():
     """A ring with no neighbour (a particle flung off a surface) has no pair sums to
     measure 1/r with: it takes its own, so that its density follows rho r = const as its
     radius grows, its area m / eta and so its h stay fixed, and the hoop tension (the
-    pressure's and the deviator's) slows it with the energy conserved. (With the pair sums' 1/r, zero here, rho and the
-    pressure stayed frozen and h shrank as r^-1/2: the time step collapsed.) No ring is
-    near the axis, so the pair pass has no mirror image, which an r-z run must allow."""
+    pressure's and the deviator's) slows it with the energy conserved. (With the pair
+    sums' 1/r, zero here, rho and the pressure stayed frozen and h shrank as r^-1/2: the
+    time step collapsed.) No ring is near the axis, so the pair pass has no mirror
+    image, which an r-z run must allow."""
     r0, v0, dx = 0.5, 1.0e4, 0.01
     table = material_row(rho0=RHO0, c0=C0, s=1.4, gamma0=1.97, gamma1=0.0,
                          pmin=-1.0e12, shear_modulus=G, yield_stress=Y)[None]

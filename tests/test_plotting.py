@@ -227,6 +227,15 @@ def test_cli_plot_writes_pngs_and_names_a_missing_variable(tiny_result, tmp_path
     assert bad.exit_code == 1 and "pressure" in bad.output  # names what is available
 
 
+def test_a_1d_result_takes_no_vertical_window(tree):
+    snaps = tree["snapshots"].to_dataset().isel(axis=[0])
+    flat = xr.DataTree.from_dict({"/": tree.to_dataset(), "/snapshots": snaps})
+    ax = plot_snapshots(flat, ax_limits=((-0.2, 0.2), None)).axes[0]
+    assert ax.get_xlim() == (-0.2, 0.2)
+    with pytest.raises(ValueError, match="1D"):
+        plot_snapshots(flat, ax_limits=(None, (0.0, 1.0)))
+
+
 def test_cli_plot_window_is_checked_and_passed_on(tiny_result, tmp_path, cli):
     out, _ = tiny_result
     for args in (("--xlim", "1", "0"), ("--ylim", "0", "nan")):
