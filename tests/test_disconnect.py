@@ -300,6 +300,28 @@ def _totals(s):
 
 
 @pytest.mark.slow
+@pytest.mark.long
+def test_axisymmetric_seed_three_calculations_keep_the_2d_order():
+    """The seed target struck along its axis (seed_scene_rz.yaml), welded, partial (0.5)
+    and disconnected, to 200 us (about 2 minutes each on 2 cores, so in the long tier):
+    welded gap < partial gap < disconnected gap, the disconnected cone lifting off (a gap
+    of a tenth of a spacing or more, the centres of mass drawn apart)."""
+    base = sphstudy.load_spec(STUDIES / "seed_scene_rz.yaml").model_dump(by_alias=True)
+    base["output"] = {"history": {"interval": 1.0e-6}}
+    gap, separation = [], []
+    for coupling in ({"mode": "welded"}, {"mode": "partial", "factor": 0.5},
+                     {"mode": "disconnected"}):
+        tree = sphstudy.run(sphstudy.parse_spec({**base, "coupling": coupling}))
+        assert tree.attrs["status"] == "completed", tree.attrs["reason"]
+        h = tree["history"].ds
+        gap.append(h.interface_gap.values[-1, 0] / tree.attrs["spacing"])
+        separation.append(h.com_separation.values[-1, 0])
+    welded, partial, disconnected = gap
+    assert welded < partial < disconnected and disconnected > 0.1
+    assert separation[2] > max(separation[:2])
+
+
+@pytest.mark.slow
 def test_3d_factor_zero_is_bit_identical_to_welded_and_conserves():
     """As in 2D: w = 1 applied by the pair loop to every pair changes nothing, in 3D. The
     welded run (factor 0's, whose all-ones table the pair loop skips) conserves as the
