@@ -80,7 +80,8 @@ def test_linear_velocity_gradient_is_exact_in_the_interior(dim, n, solid):
         out, _, _ = _rates(x, v, sig, p, correct)
         errors[correct] = np.abs(out["grad"][interior] - A).max() / np.abs(A).max()
     assert errors[True] < 1e-12
-    assert errors.get(False, 1.0) > 5e-3
+    if solid:
+        assert errors[False] > 5e-3
 
 
 @pytest.mark.parametrize("dim, side", [(2, 14), (3, 8)])

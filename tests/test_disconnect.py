@@ -278,13 +278,19 @@ def test_3d_seed_scene_conserves_for_every_factor(f):
 @pytest.mark.slow
 @pytest.mark.long
 def test_3d_seed_three_calculations_keep_the_2d_order():
-    """The 3D seed scene's three runs to the report's 200 us at the tests' 0.15 cm (4.5
-    minutes on 2 cores, so in the long tier): as in 2D, welded gap < partial gap <
-    disconnected gap, and the disconnected cone lifts off (a gap of a tenth of a spacing
-    or more, the groups' centres of mass drawn apart)."""
+    """The 3D seed scene's three runs to the report's 200 us at the tests' 0.15 cm keep
+    the 2D order (4.5 minutes on 2 cores, so in the long tier)."""
+    _assert_the_2d_order([_seed_3d(name, 2.0e-4) for name in (
+        "seed_scene_3d.yaml", "seed_partial_3d.yaml", "seed_disconnected_3d.yaml")])
+
+
+def _assert_the_2d_order(specs):
+    """Run the welded, partial and disconnected `specs`: at their end welded gap < partial
+    gap < disconnected gap, the disconnected gap a tenth of a spacing or more, and only
+    the disconnected groups' centres of mass drawn apart."""
     gap, separation = [], []
-    for name in ("seed_scene_3d.yaml", "seed_partial_3d.yaml", "seed_disconnected_3d.yaml"):
-        tree = sphstudy.run(_seed_3d(name, 2.0e-4))
+    for spec in specs:
+        tree = sphstudy.run(spec)
         assert tree.attrs["status"] == "completed", tree.attrs["reason"]
         h = tree["history"].ds
         gap.append(h.interface_gap.values[-1, 0] / tree.attrs["spacing"])
@@ -292,6 +298,18 @@ def test_3d_seed_three_calculations_keep_the_2d_order():
     welded, partial, disconnected = gap
     assert welded < partial < disconnected and disconnected > 0.1
     assert separation[2] > max(separation[:2])
+
+
+@pytest.mark.slow
+@pytest.mark.long
+def test_axisymmetric_seed_three_calculations_keep_the_2d_order():
+    """The seed target struck along its axis (seed_scene_rz.yaml), welded, partial (0.5)
+    and disconnected, to 200 us, keeps the 2D order (about 2 minutes a run on 2 cores,
+    so in the long tier)."""
+    base = sphstudy.load_spec(STUDIES / "seed_scene_rz.yaml").model_dump(by_alias=True)
+    base["output"] = {"history": {"interval": 1.0e-6}}
+    _assert_the_2d_order([sphstudy.parse_spec({**base, "coupling": coupling}) for coupling in (
+        {"mode": "welded"}, {"mode": "partial", "factor": 0.5}, {"mode": "disconnected"})])
 
 
 def _totals(s):
@@ -300,32 +318,10 @@ def _totals(s):
 
 
 @pytest.mark.slow
-@pytest.mark.long
-def test_axisymmetric_seed_three_calculations_keep_the_2d_order():
-    """The seed target struck along its axis (seed_scene_rz.yaml), welded, partial (0.5)
-    and disconnected, to 200 us (about 2 minutes each on 2 cores, so in the long tier):
-    welded gap < partial gap < disconnected gap, the disconnected cone lifting off (a gap
-    of a tenth of a spacing or more, the centres of mass drawn apart)."""
-    base = sphstudy.load_spec(STUDIES / "seed_scene_rz.yaml").model_dump(by_alias=True)
-    base["output"] = {"history": {"interval": 1.0e-6}}
-    gap, separation = [], []
-    for coupling in ({"mode": "welded"}, {"mode": "partial", "factor": 0.5},
-                     {"mode": "disconnected"}):
-        tree = sphstudy.run(sphstudy.parse_spec({**base, "coupling": coupling}))
-        assert tree.attrs["status"] == "completed", tree.attrs["reason"]
-        h = tree["history"].ds
-        gap.append(h.interface_gap.values[-1, 0] / tree.attrs["spacing"])
-        separation.append(h.com_separation.values[-1, 0])
-    welded, partial, disconnected = gap
-    assert welded < partial < disconnected and disconnected > 0.1
-    assert separation[2] > max(separation[:2])
-
-
-@pytest.mark.slow
 def test_3d_factor_zero_is_bit_identical_to_welded_and_conserves():
     """As in 2D: w = 1 applied by the pair loop to every pair changes nothing, in 3D. The
-    welded run (factor 0's, whose all-ones table the pair loop skips) conserves as the
-    last test asks of every factor, at every step."""
+    welded run (factor 0's, whose all-ones table the pair loop skips) conserves as
+    test_3d_seed_scene_conserves_for_every_factor asks of every factor, at every step."""
     scene = build_scene(_seed_3d("seed_scene_3d.yaml", 2.0e-5))
     sims = [Simulation(copy.deepcopy(scene.state), scene.table, copy.deepcopy(scene.numerics),
                        coupling) for coupling in (scene.coupling,

@@ -63,20 +63,22 @@ def test_every_particle_is_drawn_again_at_minus_r(rz_tree):
 def test_explicit_limits_are_kept_and_only_what_they_hold_is_drawn(rz_tree):
     """A window draws, and takes the colour scale from, only the particles inside it
     (mirror images included): one flung far away no longer shrinks the picture."""
-    limits = ((-0.2, 0.6), (-0.5, 0.5))
+    limits = ((-0.2, 0.2), (-0.5, 0.5))
     ((ax, coll),) = panels(plot_snapshots(rz_tree, color="pressure", times=[0.0],
                                           ax_limits=limits))
-    assert ax.get_xlim() == (-0.2, 0.6) and ax.get_ylim() == (-0.5, 0.5)
+    assert ax.get_xlim() == limits[0] and ax.get_ylim() == limits[1]
     pos = positions(rz_tree)
     both = np.vstack([pos, pos * [-1.0, 1.0]])
-    inside = np.all((both >= [-0.2, -0.5]) & (both <= [0.6, 0.5]), axis=1)
+    inside = np.all((both >= [-0.2, -0.5]) & (both <= [0.2, 0.5]), axis=1)
     assert 0 < inside.sum() < len(both)
     np.testing.assert_array_equal(np.sort(np.asarray(coll.get_offsets()), axis=0),
                                   np.sort(both[inside], axis=0))
     p = np.asarray(rz_tree["snapshots"]["pressure"].values[0], dtype=float)
-    assert coll.norm.vmax >= np.concatenate([p, p])[inside].max()
+    p = np.concatenate([p, p])  # the diverging scale is +-max|p| of what is drawn
+    assert coll.norm.vmax == pytest.approx(np.abs(p[inside]).max(), rel=1e-12)
+    assert coll.norm.vmax < 0.9 * np.abs(p).max()
     ((_, only_x),) = panels(plot_snapshots(rz_tree, times=[0.0], ax_limits=(limits[0], None)))
-    assert len(only_x.get_offsets()) == ((both[:, 0] >= -0.2) & (both[:, 0] <= 0.6)).sum()
+    assert len(only_x.get_offsets()) == ((both[:, 0] >= -0.2) & (both[:, 0] <= 0.2)).sum()
     with pytest.raises(ValueError, match="window"):
         plot_snapshots(rz_tree, times=[0.0], ax_limits=((5.0, 6.0), None))
 
