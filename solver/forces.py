@@ -61,7 +61,7 @@ def _chunk(t, nchunks, n):
 
 
 @njit(cache=True, parallel=True)
-def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kernel,
+def pair_rates(x, v, m, rho, h, p, c, sig, R, L, rings, group, damage, continuity, kernel,
                alpha, beta, eps, lo, size, nc, start, order, hnear, coupling, astress,
                acc, dv, drho, de, grad, hoop_sums, nn, mumax, stats):
     """Fill the rates of all particles. The inputs are in cell order (particles
@@ -74,18 +74,16 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
     (N, dim, dim or ``None``) receives ``G_i^ab = sum_j (m_j/rho_j) (v_j - v_i)^a
     dW_ij/dx_i^b``. ``drho`` is written only when ``continuity``. ``hoop_sums`` (N, 2, or
     ``None``) is for axisymmetric runs (``axisymmetry.py``), where ``rho`` is the area
-    density eta: it receives ``sum_j m_j (1 - rho_i/rho_j) dW_ij/dx_i``, eta_i times the
-    SPH (d eta/dx)/eta in difference form (no free-surface term), and
-    ``sum_j m_j q_ij/(2 rho_i) dW_ij/dx_i``, the radial force of i's share of the
-    viscosity, whose viscous pressure there takes the mean of ``1/rho``
-    (``q_ij (1/rho_i + 1/rho_j) / 2``) so that each share is one particle's. The
-    kinematics (``grad``, ``drho``) are the plane's, with the areas ``m_j / rho_j``, and
-    the stress terms their work partners: ``sig_i rho_i / rho_j + sig_j rho_j / rho_i``
-    (``sigma_i / (rho_i eta_j) + sigma_j / (rho_j eta_i)``) in the force and
-    ``sig_i rho_i / rho_j`` in i's work, so that the forces are those the stored energy
-    implies (with ``sig_i + sig_j`` the strain rate whose work the energy equation counted
-    would weigh ``v_j - v_i`` with ``m_j / eta_i``, which next to the axis is not the
-    density's: docs/choices.md, "Axisymmetric runs").
+    density eta and ``rings`` (N, 2) holds each ring's pair radius s and 1/r; a pair's
+    weight on i is ``k_i = (s_i + s_j) / (2 r_i)``. The kinematics (``grad``, ``drho``)
+    are the plane's with the areas ``m_j / rho_j`` times ``k_i``, and the stress terms
+    their work partners: ``sig_i k_i rho_i / rho_j + sig_j k_j rho_j / rho_i`` in the
+    force and ``sig_i k_i rho_i / rho_j`` in i's work, so that the forces are those the
+    stored energy implies (docs/choices.md, "Axisymmetric runs"). ``hoop_sums`` receives
+    ``sum_j (m_j / rho_j) 2 (k_i - 1) dW_ij/dx_i``, the pair sums' 1/r (their radial
+    force on a uniform stress beyond the plane's), and the radial force of i's share of
+    the viscosity, whose viscous pressure takes ``q_ij (k_j / rho_i + k_i / rho_j) / 2``
+    so that each share is one particle's.
     ``stats[i, b]`` (read only with ``group``) counts i's neighbours in group b: all, in
     tension, cut (w = 0), partial (w != 0, 1). ``R`` is the artificial stress of
     ``artificial_stress.py`` and ``astress = (n, 1 / w_dp)`` its exponent and the
@@ -94,7 +92,7 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
     then uses ``(L_i + L_j)/2 grad W_ij``.
     """
     for t in prange(acc.shape[0]):  # t as int64: a prange index is unsigned in the loop
-        _pair_chunk(np.int64(t), x, v, m, rho, h, p, c, sig, R, L, group, damage, kernel,
+        _pair_chunk(np.int64(t), x, v, m, rho, h, p, c, sig, R, L, rings, group, damage, kernel,
                     alpha, beta, eps, lo, size, nc, start, hnear, coupling, astress, acc,
                     grad, hoop_sums, stats)
     for i in prange(x.shape[0]):
@@ -103,7 +101,7 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, group, damage, continuity, kern
 
 
 @njit(cache=True, fastmath={"contract"})
-def _pair_chunk(t, x, v, m, rho, h, p, c, sig, R, L, group, damage, kernel, alpha, beta,
+def _pair_chunk(t, x, v, m, rho, h, p, c, sig, R, L, rings, group, damage, kernel, alpha, beta,
                 eps, lo, size, nc, start, hnear, coupling, astress, acc, grad, hoop_sums,
                 stats):
     """Chunk t of ``pair_rates``: its particles' pairs, into ``acc[t]``. A function of its
@@ -136,6 +134,8 @@ def _pair_chunk(t, x, v, m, rho, h, p, c, sig, R, L, group, damage, kernel, alph
         ci = c[i]
         mi = m[i]
         areai = mi / rhoi  # i's area (volume) in j's kinematics
+        if rings is not None:
+            pradi, iri = rings[i, 0], rings[i, 1]
         if sig is not None:
             sxxi, sxyi, sxzi, syyi, syzi, szzi = symmetric(sig, i, dim)
         else:
@@ -197,6 +197,11 @@ def _pair_chunk(t, x, v, m, rho, h, p, c, sig, R, L, group, damage, kernel, alph
                 vdotx = dot(dvx, dvy, dvz, dx, dy, dz, dim)
                 rhoj = rho[j]
                 mj = m[j]
+                ki = kj = 1.0  # axisymmetry: the pair's radius over each ring's own
+                if rings is not None:
+                    cij = 0.5 * (pradi + rings[j, 0])
+                    ki = cij * iri
+                    kj = cij * rings[j, 1]
                 pij = 0.0
                 side_i = side_j = 0.0  # each one's share of pij (axisymmetry: hoop_sums)
                 if vdotx < 0.0:
@@ -206,8 +211,8 @@ def _pair_chunk(t, x, v, m, rho, h, p, c, sig, R, L, group, damage, kernel, alph
                     if hoop_sums is None:
                         pij = visc / (0.5 * (rhoi + rhoj))
                     else:
-                        side_i = 0.5 * visc / rhoi
-                        side_j = 0.5 * visc / rhoj
+                        side_i = 0.5 * visc / rhoi * kj
+                        side_j = 0.5 * visc / rhoj * ki
                         pij = side_i + side_j
                     if -mu > mmax:
                         mmax = -mu
@@ -235,15 +240,16 @@ def _pair_chunk(t, x, v, m, rho, h, p, c, sig, R, L, group, damage, kernel, alph
                             elif w != 1.0:
                                 buf[i, si + PARTIAL] += 1.0
                                 buf[j, sj + PARTIAL] += 1.0
-                ratio = 1.0  # axisymmetry: rho_i / rho_j, see ``hoop_sums``
+                ksi = ksj = 1.0  # axisymmetry: the stress terms' weights, see ``rings``
                 if hoop_sums is not None:
-                    ratio = rhoi / rhoj
+                    ksi = rhoi / rhoj * ki
+                    ksj = rhoj / rhoi * kj
                 if sig is not None:
                     sxxj, sxyj, sxzj, syyj, syzj, szzj = symmetric(sig, j, dim)
                     if hoop_sums is not None:
-                        sxx = sxxi * ratio + sxxj / ratio
-                        sxy = sxyi * ratio + sxyj / ratio
-                        syy = syyi * ratio + syyj / ratio
+                        sxx = sxxi * ksi + sxxj * ksj
+                        sxy = sxyi * ksi + sxyj * ksj
+                        syy = syyi * ksi + syyj * ksj
                     else:
                         sxx = sxxi + sxxj
                         sxy = sxyi + sxyj
@@ -255,7 +261,7 @@ def _pair_chunk(t, x, v, m, rho, h, p, c, sig, R, L, group, damage, kernel, alph
                     sxxj = -p[j] / (rhoj * rhoj)
                     sxyj = sxzj = syzj = 0.0
                     syyj = szzj = sxxj
-                    sxx = sxxi * ratio + sxxj / ratio
+                    sxx = sxxi * ksi + sxxj * ksj
                     sxy = sxz = syz = 0.0
                     syy = szz = sxx
                 # the pair's stress, weighted: w sigma-terms + wk artificial stress
@@ -319,10 +325,10 @@ def _pair_chunk(t, x, v, m, rho, h, p, c, sig, R, L, group, damage, kernel, alph
                     ti = sxxi * vg
                     tj = sxxj * vg
                 shared = 0.5 * wk * (pij * vg - work_r)
-                dei += mj * (shared - w * ratio * ti)
-                buf[j, E] += mi * (shared - w * tj / ratio)
-                wj = mj * wk / rhoj  # the areas (volumes) of the kinematics
-                wi = areai * wk
+                dei += mj * (shared - w * ksi * ti)
+                buf[j, E] += mi * (shared - w * ksj * tj)
+                wj = mj * wk / rhoj * ki  # the areas (volumes) of the kinematics
+                wi = areai * wk * kj
                 if tensor:
                     gxx -= wj * dvx * gx
                     buf[j, G] -= wi * dvx * gx
@@ -348,9 +354,9 @@ def _pair_chunk(t, x, v, m, rho, h, p, c, sig, R, L, group, damage, kernel, alph
                     gxx -= wj * vg
                     buf[j, G] -= wi * vg
                 if hoop_sums is not None:
-                    er += mj * (1.0 - ratio) * gx
+                    er += 2.0 * mj / rhoj * (ki - 1.0) * gx
                     eq += mj * wk * side_i * gx
-                    buf[j, HS] -= mi * (1.0 - 1.0 / ratio) * gx
+                    buf[j, HS] -= 2.0 * areai * (kj - 1.0) * gx
                     buf[j, HS + 1] -= mi * wk * side_j * gx
         buf[i, A] += ax
         if two_d:

@@ -219,9 +219,10 @@ class Simulation:
     """Advances a :class:`State` under the equations of docs/model.md sections 2-4 and 7."""
 
     #: What the pair loop reads per particle (gathered into cell order by ``_pair_pass``).
-    _PAIR_INPUTS = ("x", "v", "m", "rho", "h", "p", "c", "sig", "group", "damage", "R")
+    _PAIR_INPUTS = ("x", "v", "m", "rho", "h", "p", "c", "sig", "group", "damage", "R",
+                    "rings")
     #: Those the pair loop takes as ``None`` when the scene lacks them (compiled out).
-    _OPTIONAL = ("sig", "group", "damage", "R", "grad")
+    _OPTIONAL = ("sig", "group", "damage", "R", "grad", "rings")
     #: How the pair inputs reflect across the axis of an axisymmetric run.
     _PARITY = {"x": VECTOR, "v": VECTOR, "sig": TENSOR, "R": TENSOR}
 
@@ -251,6 +252,9 @@ class Simulation:
         self._R = np.zeros((n if num.stress_epsilon > 0.0 else 0, dim, dim))
         self._L = np.zeros((n if num.gradient_correction else 0, dim, dim))  # in cell order
         self._ring = np.zeros(n if num.axisymmetric else 0)  # 2 pi r (axisymmetry.py)
+        self._rings = np.zeros((n if num.axisymmetric else 0, 2))  # pair radius, 1 / r
+        self._radius_table = (axisymmetry.pair_radius_table(num.kernel) if num.axisymmetric
+                              else np.zeros(0))
         self._hoop = np.zeros(n if (num.axisymmetric and state.strength) else 0)
         w_dp = kernel_w(num.kernel, 1.0 / num.h_inp, 1.0, dim)  # W at one spacing, unit h
         self.astress = (float(num.stress_n), 1.0 / w_dp)
@@ -259,7 +263,7 @@ class Simulation:
 
     def _array(self, name):
         """A per-particle array of the pair loops by name; None for physics not in use."""
-        own = {"c": self._c, "sig": self._sig, "R": self._R}
+        own = {"c": self._c, "sig": self._sig, "R": self._R, "rings": self._rings}
         a = own[name] if name in own else getattr(self.state, name)
         if name == "damage" and not self.coupling.cut_damaged:
             return None
@@ -325,7 +329,8 @@ class Simulation:
         ngroups = s.stats.shape[1] if view["group"] is not None else 0
         width = forces.columns(num.dim, tensor, out.hoop_sums is not None, ngroups)[-1]
         forces.pair_rates(view["x"], view["v"], view["m"], view["rho"], view["h"], view["p"],
-                          view["c"], view["sig"], view["R"], L, view["group"], view["damage"],
+                          view["c"], view["sig"], view["R"], L, view["rings"], view["group"],
+                          view["damage"],
                           not num.sum_density, num.kernel, num.alpha, num.beta, num.eps,
                           *cells, self.coupling, self.astress, self._accumulators(n, width),
                           out.dv, out.drho, out.de, out.grad, out.hoop_sums, out.nn, out.mumax,
@@ -378,7 +383,7 @@ class Simulation:
         if not self.num.axisymmetric:
             return None
         s = self.state
-        axisymmetry.ring_factor(s.x, s.h, self._ring)
+        axisymmetry.ring_factor(s.x, s.h, self._radius_table, self._ring, self._rings)
         return axisymmetry.Mirror(s.x, s.h)
 
     def planar_density(self):
@@ -388,7 +393,7 @@ class Simulation:
         s = self.state
         if not self.num.axisymmetric:
             return s.rho
-        axisymmetry.ring_factor(s.x, s.h, self._ring)
+        axisymmetry.ring_factor(s.x, s.h, self._radius_table, self._ring, self._rings)
         return s.rho * self._ring
 
     def _kernel_sum(self, cells=None, mirror=None):

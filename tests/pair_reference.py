@@ -4,7 +4,10 @@ Each case is a studies/ spec, coarsened or changed to reach one branch of the pa
 run to ``UNTIL`` (its time, past the first contact, into tension and damage); its state then and the rates one
 evaluation of it gives are kept in ``tests/data/pair_rates.npz``. That file was written by
 ``python tests/pair_reference.py`` with the gather-form pair pass (each pair computed from
-both sides), before the pass computed each pair once.
+both sides), before the pass computed each pair once. ``planar_rz`` was re-recorded
+(``python tests/pair_reference.py planar_rz``) when the axisymmetric pair terms took the
+pair radius (docs/choices.md, "Axisymmetric runs"): since then it guards the half-pair
+pass's axisymmetric terms against change, not against the gather form.
 """
 
 from __future__ import annotations
@@ -92,10 +95,13 @@ def rates(sim) -> dict:
     return {name: getattr(sim.state, name).copy() for name in RATES}
 
 
-def main() -> None:
+def main(names: list[str]) -> None:
+    """Record the named cases (all when none is named), keeping the others' records."""
     sys.path.insert(0, str(HERE))
-    arrays = {}
-    for name, spec in cases().items():
+    every = cases()
+    arrays = dict(np.load(DATA)) if names and DATA.exists() else {}
+    for name in names or every:
+        spec = every[name]
         sim = simulation(spec, until=UNTIL.get(name))
         s = sim.state
         print(name, f"t {s.t:.3g}, damaged {int((s.damage >= 1).sum()) if s.damage.size else 0}, "
@@ -110,4 +116,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

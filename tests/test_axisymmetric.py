@@ -12,7 +12,7 @@ from scipy.special import j0, j1
 import sphstudy
 from solver import axisymmetry
 from solver.coupling import NORMAL_STRESS, PairCoupling
-from solver.kernels import CUBIC_SPLINE, WENDLAND_C4
+from solver.kernels import CUBIC_SPLINE, WENDLAND_C4, kernel_w
 from solver.materials import material_row
 from solver.simulation import Numerics, Simulation, State
 from sphstudy.runner.scene import build_scene
@@ -229,3 +229,30 @@ def test_a_ring_alone_thins_as_it_expands():
     assert s.p[0] < 0.0 and s.v[0, 0] < v0
     assert s.S[0, 0, 0] < 0.0 < -(s.S[0, 0, 0] + s.S[0, 1, 1])  # stretched in the hoop
     assert s.m[0] * (0.5 * s.v[0, 0]**2 + s.e[0]) == pytest.approx(e0, rel=1e-6)
+
+
+@pytest.mark.parametrize("kernel", [CUBIC_SPLINE, WENDLAND_C4])
+def test_the_pair_radius_makes_axial_derivatives_exact_next_to_the_axis(kernel):
+    """The pair radius s(r) = r + h phi(r/h) solves (s(r) + <s(|r'|)>) / 2 = r, the mean
+    taken with the kernel's marginal along r over both sides of the axis: then the pair
+    sums' weights k = (s_i + s_j) / (2 r_i) average to 1 in the axial direction at every
+    r. Checked with an independent quadrature of the kernel; far from the axis s = r."""
+    from scipy.integrate import quad
+
+    phi = axisymmetry.pair_radius_table(kernel)
+    step = axisymmetry.PAIR_RADIUS_STEP
+
+    def s(r):
+        return r + np.interp(r, np.arange(len(phi)) * step, phi, right=0.0)
+
+    def marginal(u):
+        top = np.sqrt(4.0 - u * u)
+        return 2.0 * quad(lambda t: kernel_w(kernel, np.hypot(u, t), 1.0, 2), 0.0, top)[0]
+
+    du = np.linspace(-2.0, 2.0, 801)
+    weight = np.array([marginal(abs(u)) for u in du])  # M(r - r') at r - r' = du
+    for r in (0.05, 0.2, 1.0 / 3.0, 0.5, 1.0, 1.7):
+        mean = np.trapezoid(s(np.abs(r - du)) * weight, du)
+        assert 0.5 * (s(r) + mean) == pytest.approx(r, abs=2e-4)
+    assert phi[0] < -0.2  # next to the axis the pair radius is well below r
+    assert np.abs(phi[int(3.0 / step):]).max() < 1e-3

@@ -48,7 +48,7 @@ def _rates(x, v, sig, p, correct, rho=None):
                grad=np.zeros((n, dim, dim)), nn=np.zeros(n, np.int64), mumax=np.zeros(n))
     c = np.ones(n)
     forces.pair_rates(x[order], v[order], m[order], rho[order], h[order], p[order], c[order],
-                      None if sig is None else sig[order], None, L, None, None, True,
+                      None if sig is None else sig[order], None, L, None, None, None, True,
                       CUBIC_SPLINE, 1.0, 2.0, 0.01, *cells, NO_COUPLING, (4.0, 1.0),
                       np.empty((numba.get_num_threads(), n, forces.columns(dim, True, False, 0)[-1])),
                       out["dv"], out["drho"], out["de"], out["grad"], None, out["nn"],

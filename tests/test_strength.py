@@ -254,7 +254,7 @@ def _sph_gradient(x, v, m, rho, h, grad, work):
     stats = np.zeros((0, 1, 4), dtype=np.int32)
     # no artificial stress, correction, groups or damage: those arguments are None
     forces.pair_rates(x[order], v[order], m[order], rho[order], h[order], p[order],
-                      np.sqrt(csq[order]), sig[order], None, None, None, None, True, CUBIC_SPLINE,
+                      np.sqrt(csq[order]), sig[order], None, None, None, None, None, True, CUBIC_SPLINE,
                       1.0, 2.0, 0.01, *cells, NO_COUPLING, (4.0, 1.0),
                       np.empty((numba.get_num_threads(), len(x), forces.columns(x.shape[1], True, False, 0)[-1])),
                       dv, drho, de, grad, None, nn, mumax, stats)
