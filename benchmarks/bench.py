@@ -4,7 +4,7 @@ For each particle count (about 3k, 30k, 300k by default) and thread count (1 and
 runs the seed scene (iron cone on iron cylinder struck by an aluminium plate; strength,
 two groups, partial disconnect 0.5), the same scene with the gradient correction, and the
 same particles as a fluid without groups, for a fixed number of steps from the start
-(the plate entering contact), each repeat in a fresh process with the scenes
+(or with ``--until T`` up to the simulated time T), each repeat in a fresh process with the scenes
 alternating, and prints medians over the repeats of
 particle-steps/s, pair evaluations/s, mean neighbours, seconds per step by phase
 (neighbour search, pair loop, point-wise update, output) and peak memory per particle,
@@ -25,6 +25,13 @@ Each worker first runs one step of the same scene kind at a small size (300 part
 2D, 3000 in 3D, where 300 leave the rod without a particle), so that the kernels it needs
 are compiled before the clock starts; a large size runs few steps (at least 3).
 
+A fixed number of steps covers a different physical interval at each size: the time
+step scales with the spacing, so 1000 steps of the 3k seed scene reach 18.6 us (the
+plate has struck the cone: the cone moves from 4.5 us) and 100 steps at 30k 0.55 us
+(the plate still in flight). ``--until 1e-5`` makes every size cover the plate's flight
+and the first 5 us of the impact, the same physics, which is what a comparison of
+sizes needs.
+
 ``--baseline DIR`` (a checkout of another commit, e.g. a clone of an earlier main) runs
 that checkout's workers in the same alternation, on the same scenes, and prints its
 rows (``base``) and the pair phase's time there over here. Before the table, this
@@ -33,7 +40,8 @@ after each thread count, the seed scene's pair phase as a fraction of each, from
 and bytes per pair counted from the code (both trees' codes).
 
 Usage: ``python benchmarks/bench.py [--sizes 3000 30000 300000] [--threads 1 2]
-[--repeats 3] [--scenes solid corrected fluid solid3d] [--baseline DIR] [--json FILE]``;
+[--repeats 3] [--scenes solid corrected fluid solid3d] [--until T] [--baseline DIR]
+[--json FILE]``;
 the JSON has every row of this tree (with ``size``, the count asked for, and ``n``, the
 particles built), the limits and the ratios printed.
 """
@@ -114,8 +122,10 @@ def scene_spec(n: int, scene: str):
     return sphstudy.parse_spec(data)
 
 
-def worker(n: int, threads: int, steps: int, repeats: int, scene: str) -> dict:
-    """Runs in its own process: the measurements of one scene at one thread count."""
+def worker(n: int, threads: int, steps: int, repeats: int, scene: str,
+           until: float = 0.0) -> dict:
+    """Runs in its own process: the measurements of one scene at one thread count, over
+    ``steps`` steps, or with ``until`` up to that simulated time from the start."""
     import numba
 
     from solver import Simulation
@@ -146,9 +156,11 @@ def worker(n: int, threads: int, steps: int, repeats: int, scene: str) -> dict:
         sim.timers = {}
         out = 0.0
         pairs = 0.0
+        taken = 0
         start = time.perf_counter()
-        for _ in range(steps):
+        while sim.state.t < until if until else taken < steps:
             sim.step()
+            taken += 1
             t0 = time.perf_counter()
             recorders.sample(sim, t0 - start, force=False)
             out += time.perf_counter() - t0
@@ -158,29 +170,31 @@ def worker(n: int, threads: int, steps: int, repeats: int, scene: str) -> dict:
         phases["output"] = out
         phases["update"] = wall - out - sum(phases.get(p, 0.0) for p in
                                             ("neighbours", "pairs", "pointwise"))
-        runs.append({"wall": wall, "pairs": pairs, "phases": phases})
+        runs.append({"wall": wall, "pairs": pairs, "phases": phases, "steps": taken})
     results.close()
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     npart = len(sim.state.m)
     med = lambda f: float(np.median([f(r) for r in runs]))  # noqa: E731
     return {
         "size": n, "n": npart, "dimension": spec.dimension, "threads": threads,
-        "scene": scene, "steps": steps, "repeats": repeats,
-        "particle_steps_per_s": med(lambda r: npart * steps / r["wall"]),
+        "scene": scene, "steps": med(lambda r: r["steps"]), "until": until, "repeats": repeats,
+        "particle_steps_per_s": med(lambda r: npart * r["steps"] / r["wall"]),
         "pairs_per_s": med(lambda r: r["pairs"] / r["wall"]),
-        "mean_neighbours": med(lambda r: r["pairs"] / (npart * steps)),
-        "s_per_step": med(lambda r: r["wall"] / steps),
-        "phases_s_per_step": {p: med(lambda r: r["phases"].get(p, 0.0) / steps) for p in PHASES},
+        "mean_neighbours": med(lambda r: r["pairs"] / (npart * r["steps"])),
+        "s_per_step": med(lambda r: r["wall"] / r["steps"]),
+        "phases_s_per_step": {p: med(lambda r: r["phases"].get(p, 0.0) / r["steps"])
+                              for p in PHASES},
         "peak_rss_mb": rss / 1024, "rss_before_scene_mb": rss0 / 1024,  # after compiling
         "bytes_per_particle": (rss - rss0) * 1024 / npart,
     }
 
 
-def _run_worker(n, threads, steps, repeats, scene, tree=ROOT) -> dict:
+def _run_worker(n, threads, steps, repeats, scene, tree=ROOT, until=0.0) -> dict:
     """One worker process, of this tree or of another checkout ``tree`` (its own code and
-    its own bench.py, which must take the same ``--worker`` arguments)."""
+    its own bench.py, which must take the same ``--worker`` arguments: ``until`` is passed
+    only when given)."""
     cmd = [sys.executable, str(tree / "benchmarks" / "bench.py"), "--worker", str(n),
-           str(threads), str(steps), str(repeats), scene]
+           str(threads), str(steps), str(repeats), scene] + ([str(until)] if until else [])
     env = {**os.environ, "PYTHONPATH": str(tree)}
     done = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=tree, check=True)
     return json.loads(done.stdout.splitlines()[-1])
@@ -297,11 +311,16 @@ def main() -> None:
     parser.add_argument("--baseline", type=Path, default=None,
                         help="Another checkout (e.g. a clone of an earlier main) whose workers "
                              "alternate with this tree's on the same scenes.")
-    parser.add_argument("--worker", nargs=5, help=argparse.SUPPRESS)
+    parser.add_argument("--until", type=float, default=0.0,
+                        help="Run every size from the start to this simulated time (s) "
+                             "instead of a fixed number of steps, so that sizes compare "
+                             "the same physical interval.")
+    parser.add_argument("--worker", nargs="+", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
-        n, threads, steps, repeats, scene = args.worker
-        print(json.dumps(worker(int(n), int(threads), int(steps), int(repeats), scene)))
+        n, threads, steps, repeats, scene, *until = args.worker
+        print(json.dumps(worker(int(n), int(threads), int(steps), int(repeats), scene,
+                                float(until[0]) if until else 0.0)))
         return
     print(machine())
     with tempfile.TemporaryDirectory() as cache:
@@ -329,7 +348,7 @@ def main() -> None:
                 for scene in scenes:
                     for tag, tree in trees.items():
                         runs[tag, scene].append(
-                            _run_worker(n, threads, steps_for(n), 1, scene, tree))
+                            _run_worker(n, threads, steps_for(n), 1, scene, tree, args.until))
             row = {}
             for (tag, scene), measured in runs.items():
                 r = row[tag, scene] = _median_run(measured)
