@@ -6,8 +6,9 @@
 # toward -y, starting 0.05 cm above the apex. Materials are the deck's, as in
 # seed_scene.yaml. The cone and the cylinder are in separate groups; this spec runs them
 # welded. 2972 rings; measured on 2 cores (docs/choices.md, "Axisymmetric runs"): 200 us
-# in about 24500 steps, energy to 3e-6. The apex particle is squeezed out between the
-# disc and the cone and flies off alone at about 2 km/s (plot with --xlim/--ylim).
+# in about 36800 steps, energy to 3e-6. The disc sticks to the apex and caps it; the
+# apex particle is squeezed out between the disc and the cone at about 1.4 km/s and
+# lands on the cone's flank (plot with --xlim/--ylim).
 title: seed target struck along its axis by a disc, axisymmetric, welded
 units: cgs
 dimension: 2

@@ -304,7 +304,7 @@ def _assert_the_2d_order(specs):
 @pytest.mark.long
 def test_axisymmetric_seed_three_calculations_keep_the_2d_order():
     """The seed target struck along its axis (seed_scene_rz.yaml), welded, partial (0.5)
-    and disconnected, to 200 us, keeps the 2D order (about 2 minutes a run on 2 cores,
+    and disconnected, to 200 us, keeps the 2D order (about 2.5 minutes a run on 2 cores,
     so in the long tier)."""
     base = sphstudy.load_spec(STUDIES / "seed_scene_rz.yaml").model_dump(by_alias=True)
     base["output"] = {"history": {"interval": 1.0e-6}}
