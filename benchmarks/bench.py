@@ -4,8 +4,8 @@ For each particle count (about 3k, 30k, 300k by default) and thread count (1 and
 runs the seed scene (iron cone on iron cylinder struck by an aluminium plate; strength,
 two groups, partial disconnect 0.5), the same scene with the gradient correction, and the
 same particles as a fluid without groups, for a fixed number of steps from the start
-(or with ``--until T`` up to the simulated time T), each repeat in a fresh process with the scenes
-alternating, and prints medians over the repeats of
+(or with ``--until T`` up to the simulated time T), each repeat in a fresh process with
+the scenes alternating, and prints medians over the repeats of
 particle-steps/s, pair evaluations/s, mean neighbours, seconds per step by phase
 (neighbour search, pair loop, point-wise update, output) and peak memory per particle,
 then the ratios the performance targets are stated in; once, the compile time on an
@@ -177,7 +177,8 @@ def worker(n: int, threads: int, steps: int, repeats: int, scene: str,
     med = lambda f: float(np.median([f(r) for r in runs]))  # noqa: E731
     return {
         "size": n, "n": npart, "dimension": spec.dimension, "threads": threads,
-        "scene": scene, "steps": med(lambda r: r["steps"]), "until": until, "repeats": repeats,
+        "scene": scene, "steps": med(lambda r: r["steps"]), "until": until,
+        "repeats": repeats,
         "particle_steps_per_s": med(lambda r: npart * r["steps"] / r["wall"]),
         "pairs_per_s": med(lambda r: r["pairs"] / r["wall"]),
         "mean_neighbours": med(lambda r: r["pairs"] / (npart * r["steps"])),
@@ -348,7 +349,8 @@ def main() -> None:
                 for scene in scenes:
                     for tag, tree in trees.items():
                         runs[tag, scene].append(
-                            _run_worker(n, threads, steps_for(n), 1, scene, tree, args.until))
+                            _run_worker(n, threads, steps_for(n), 1, scene, tree,
+                                        args.until))
             row = {}
             for (tag, scene), measured in runs.items():
                 r = row[tag, scene] = _median_run(measured)

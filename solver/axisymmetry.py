@@ -138,13 +138,14 @@ def hoop_terms(ring, nn, hoop_sums, v, rho, p, S, damage, continuity, drho_plana
     beyond the plane's, so that a uniform stress is in equilibrium next to the axis too
     (the kernel reaches across the axis; with the exact 1/r the first column is pushed
     outward at about P / (rho r)). The hoop strain rate is ``v_r g`` with the same g, so
-    that the hoop force is the one the hoop strain's work implies. The viscous pressure's hoop force cancels
-    the radial force of i's share of it (without it, a shock along the axis drives the
-    particles toward the axis). Each hoop force does work ``-a_r v_r``, which keeps the
-    total energy conserved. ``drho = rho/eta d eta/dt - rho v_r g`` (with
-    ``continuity``; ``drho_planar`` is the pair loop's ``d eta/dt``); ``hoop`` (a row per
-    particle with strength) receives ``v_r g``. ``S`` (zero rows for a fluid) gives
-    ``S_tt``; a failed particle (``damage`` >= 1) counts with S = 0, as in the pair sums.
+    that the hoop force is the one the hoop strain's work implies. The viscous
+    pressure's hoop force cancels the radial force of i's share of it (without it, a
+    shock along the axis drives the particles toward the axis). Each hoop force does
+    work ``-a_r v_r``, which keeps the total energy conserved. ``drho = rho/eta d eta/dt
+    - rho v_r g`` (with ``continuity``; ``drho_planar`` is the pair loop's ``d eta/dt``);
+    ``hoop`` (a row per particle with strength) receives ``v_r g``. ``S`` (zero rows for a
+    fluid) gives ``S_tt``; a failed particle (``damage`` >= 1) counts with S = 0, as in
+    the pair sums.
     """
     n = ring.shape[0]
     strength = S.shape[0] == n

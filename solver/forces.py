@@ -92,18 +92,18 @@ def pair_rates(x, v, m, rho, h, p, c, sig, R, L, rings, group, damage, continuit
     then uses ``(L_i + L_j)/2 grad W_ij``.
     """
     for t in prange(acc.shape[0]):  # t as int64: a prange index is unsigned in the loop
-        _pair_chunk(np.int64(t), x, v, m, rho, h, p, c, sig, R, L, rings, group, damage, kernel,
-                    alpha, beta, eps, lo, size, nc, start, hnear, coupling, astress, acc,
-                    grad, hoop_sums, stats)
+        _pair_chunk(np.int64(t), x, v, m, rho, h, p, c, sig, R, L, rings, group, damage,
+                    kernel, alpha, beta, eps, lo, size, nc, start, hnear, coupling, astress,
+                    acc, grad, hoop_sums, stats)
     for i in prange(x.shape[0]):
         _sum_chunks(np.int64(i), nc, sig, group, continuity, rho, acc, order, dv, drho, de,
                     grad, hoop_sums, nn, mumax, stats)
 
 
 @njit(cache=True, fastmath={"contract"})
-def _pair_chunk(t, x, v, m, rho, h, p, c, sig, R, L, rings, group, damage, kernel, alpha, beta,
-                eps, lo, size, nc, start, hnear, coupling, astress, acc, grad, hoop_sums,
-                stats):
+def _pair_chunk(t, x, v, m, rho, h, p, c, sig, R, L, rings, group, damage, kernel, alpha,
+                beta, eps, lo, size, nc, start, hnear, coupling, astress, acc, grad,
+                hoop_sums, stats):
     """Chunk t of ``pair_rates``: its particles' pairs, into ``acc[t]``. A function of its
     own, so that the parallel loop stays small: numba's parfor passes take compile time
     by the size of the loop's body."""
