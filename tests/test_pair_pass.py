@@ -1,7 +1,10 @@
 """The pair pass, which computes each neighbour pair once and adds its antisymmetric
 contributions to both particles, gives the rates of the gather form (each pair computed
 from both sides) to 1e-12, on states that reach every branch of the pair loops
-(``pair_reference.py``); and it is deterministic for a given thread count."""
+(``pair_reference.py``); and it is deterministic for a given thread count. The
+axisymmetric case's record was rewritten by the half-pair pass when the r-z pair terms
+changed (the pair radius), so it holds those terms unchanged rather than against the
+gather form."""
 
 import numba
 import numpy as np
@@ -20,8 +23,20 @@ def _reference(name, kind):
     return {k[len(prefix):]: REFERENCE[k] for k in REFERENCE.files if k.startswith(prefix)}
 
 
-@pytest.mark.parametrize("name", list(CASES))
+#: The case whose record the half-pair pass wrote (see the module's docstring).
+RECORDED_BY_THE_PASS = "planar_rz"
+
+
+@pytest.mark.parametrize("name", [n for n in CASES if n != RECORDED_BY_THE_PASS])
 def test_rates_agree_with_the_gather_form(name):
+    _assert_rates_match_the_record(name)
+
+
+def test_axisymmetric_rates_are_unchanged():
+    _assert_rates_match_the_record(RECORDED_BY_THE_PASS)
+
+
+def _assert_rates_match_the_record(name):
     got = rates(simulation(CASES[name], _reference(name, "state")))
     for key, want in _reference(name, "rates").items():
         have = got[key]
