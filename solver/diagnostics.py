@@ -6,7 +6,7 @@ from numba import njit, prange
 
 from .kernels import SUPPORT, kernel_w
 from .components import difference, dot, vector
-from .neighbours import row_range, rows_around, search_radius
+from .neighbours import chunk, row_range, rows_around, search_radius, writers
 
 
 @njit(cache=True)
@@ -104,50 +104,75 @@ def mean_nearest_distance(x, a, b):
     return total / max(len(a), 1)
 
 
+@njit(cache=True)
 def group_pair_counts(stats, members, b):
     """Neighbour pairs between the particles ``members`` (of one group) and group b: all,
-    in tension, cut, partially coupled."""
-    return stats[members, b, :].sum(axis=0)
+    in tension, cut, partially coupled (int64, as numpy sums int32). A loop: the history
+    takes them every step, and a fancy-indexed copy of the members' rows cost 20 times
+    more."""
+    out = np.zeros(stats.shape[2], dtype=np.int64)
+    for i in members:
+        for k in range(stats.shape[2]):
+            out[k] += stats[i, b, k]
+    return out
 
 
 @njit(cache=True, parallel=True)
-def closest_pair_fraction(x, m, rho, h, lo, size, nc, start, order, hnear, out):
+def closest_pair_fraction(x, m, rho, h, lo, size, nc, start, order, hnear, acc, out):
     """``out_i = min_j r_ij / d_ij`` over neighbours within the support, with
     ``d_ij = (d_i + d_j) / 2`` and ``d_i = (m_i / rho_i)^(1/dim)`` the local particle
     spacing: 1 on an undisturbed lattice, near 0 where particles clump in pairs; inf for
     a particle without neighbours. The spacing comes from the density, not from h, so the
-    measure does not depend on how h is chosen."""
+    measure does not depend on how h is chosen.
+
+    Each pair is computed once, as in ``forces.pair_rates``: ``acc`` (chunks, N, at least
+    1) takes each chunk's smallest ``(r_ij / d_ij)^2`` per position in cell order. A
+    minimum does not depend on the order it is taken in, so the measure is the same for
+    every number of chunks."""
     n = x.shape[0]
     dim = len(nc)
+    nchunks = acc.shape[0]
     spacing = np.empty(n)
     for i in prange(n):
         spacing[i] = (m[i] / rho[i]) ** (1.0 / dim)
-    for i in prange(n):  # i as int64: a prange index is unsigned in the loop
-        out[i] = _closest_one(np.int64(i), x, h, spacing, lo, size, nc, start, order, hnear)
+    for t in prange(nchunks):  # t as int64: a prange index is unsigned in the loop
+        _closest_chunk(np.int64(t), x, h, spacing, lo, size, nc, start, order, hnear, acc)
+    for a in prange(n):
+        best = np.inf  # of (r_ij / d_ij)^2: one square root per particle, not per pair
+        for t in range(writers(np.int64(a), nchunks, n)):
+            best = min(best, acc[t, a, 0])
+        out[order[a]] = np.sqrt(best)
 
 
 @njit(cache=True)
-def _closest_one(i, x, h, spacing, lo, size, nc, start, order, hnear):
-    """Particle i's ``min_j r_ij / d_ij`` (``closest_pair_fraction``): a function of its
-    own, so that the parallel loop stays small (numba's parfor passes take compile time
-    by the size of the loop's body)."""
+def _closest_chunk(t, x, h, spacing, lo, size, nc, start, order, hnear, acc):
+    """Chunk t of ``closest_pair_fraction``, into ``acc[t]``: a function of its own, so
+    that the parallel loop stays small (numba's parfor passes take compile time by the
+    size of the loop's body)."""
+    n = x.shape[0]
     dim = len(nc)
-    ui = np.uint64(i)
-    best = np.inf  # of (r_ij / d_ij)^2: one square root per particle, not per pair
-    di = spacing[i]
-    xi, yi, zi = vector(x, i, dim)
-    reach = search_radius(xi, yi, zi, h[i], lo, size, nc, hnear)
-    block = rows_around(yi, zi, reach, lo, size, nc)
-    for row in range(block[2]):
-        first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
-        for k in range(first, end):
-            j = np.uint64(order[k])  # unsigned: no wraparound on the loads (pair_rates)
-            if j == ui:
-                continue
-            dx, dy, dz = difference(xi, yi, zi, x, j, dim)
-            r2 = dot(dx, dy, dz, dx, dy, dz, dim)
-            rs = SUPPORT * 0.5 * (h[i] + h[j])
-            if r2 < rs * rs:
-                dij = 0.5 * (di + spacing[j])
-                best = min(best, r2 / (dij * dij))
-    return np.sqrt(best)
+    begin, end_a = chunk(t, acc.shape[0], n)
+    buf = acc[t]
+    for a in range(begin, n):  # rows before ``begin`` this chunk never writes
+        buf[a, 0] = np.inf
+    for a in range(begin, end_a):
+        i = np.uint64(order[a])  # unsigned: no wraparound on the loads (pair_rates)
+        di = spacing[i]
+        hi = h[i]
+        xi, yi, zi = vector(x, i, dim)
+        best = buf[a, 0]  # what earlier particles of the chunk found
+        reach = search_radius(xi, yi, zi, hi, lo, size, nc, hnear)
+        block = rows_around(yi, zi, reach, lo, size, nc)
+        for row in range(block[2]):
+            first, end = row_range(row, block, xi, yi, zi, reach, lo, size, nc, start)
+            for k in range(max(first, a + 1), end):
+                j = np.uint64(order[k])
+                dx, dy, dz = difference(xi, yi, zi, x, j, dim)
+                r2 = dot(dx, dy, dz, dx, dy, dz, dim)
+                rs = SUPPORT * 0.5 * (hi + h[j])
+                if r2 < rs * rs:
+                    dij = 0.5 * (di + spacing[j])
+                    f = r2 / (dij * dij)
+                    best = min(best, f)
+                    buf[k, 0] = min(buf[k, 0], f)
+        buf[a, 0] = best

@@ -35,7 +35,7 @@ from .coupling import (CROSS, CUT, NSTATS, PARTIAL, TENSION, clipped, in_tension
                        pair_weight)
 from .kernels import SUPPORT, kernel_dwq, kernel_w, kernel_wq
 from .components import difference, dot, symmetric, vector
-from .neighbours import row_range, rows_around, search_radius
+from .neighbours import chunk, row_range, rows_around, search_radius, writers
 
 
 @njit(cache=True, inline="always")  # inlined: the pair loop's columns fold to constants
@@ -52,12 +52,6 @@ def columns(dim, tensor, hoop, ngroups):
     mu = count + 1
     stats = mu + 1
     return 0, energy, gradient, hoop_sums, count, mu, stats, stats + NSTATS * ngroups
-
-
-@njit(cache=True, inline="always")
-def _chunk(t, nchunks, n):
-    """The particles ``[first, end)`` of chunk t."""
-    return t * n // nchunks, (t + 1) * n // nchunks
 
 
 @njit(cache=True, parallel=True)
@@ -118,7 +112,7 @@ def _pair_chunk(t, x, v, m, rho, h, p, c, sig, R, L, rings, group, damage, kerne
     nchunks = acc.shape[0]
     ngroups = stats.shape[1] if group is not None else 0
     A, E, G, HS, NN, MU, ST, width = columns(dim, tensor, hoop_sums is not None, ngroups)
-    begin, end_i = _chunk(t, nchunks, n)
+    begin, end_i = chunk(t, nchunks, n)
     buf = acc[t]
     for a in range(begin, n):  # rows before ``begin`` this chunk never writes
         for k in range(width):
@@ -408,23 +402,21 @@ def _sum_chunks(i, nc, sig, group, continuity, rho, acc, order, dv, drho, de, gr
     ngroups = stats.shape[1] if group is not None else 0
     A, E, G, HS, NN, MU, ST, width = columns(dim, tensor, hoop_sums is not None, ngroups)
     o = order[i]
-    last = 0  # the chunks that wrote row i: those that begin at or before it
-    while last + 1 < nchunks and _chunk(last + 1, nchunks, n)[0] <= i:
-        last += 1
+    wrote = writers(i, nchunks, n)  # the chunks that can have written row i
     for k in range(dim):
         total = 0.0
-        for t in range(last + 1):
+        for t in range(wrote):
             total += acc[t, i, A + k]
         dv[o, k] = total
     total = 0.0
-    for t in range(last + 1):
+    for t in range(wrote):
         total += acc[t, i, E]
     de[o] = total
     div = 0.0
     for a in range(dim if tensor else 1):
         for b in range(dim if tensor else 1):
             total = 0.0
-            for t in range(last + 1):
+            for t in range(wrote):
                 total += acc[t, i, G + a * dim + b]
             if grad is not None:
                 grad[o, a, b] = total
@@ -435,12 +427,12 @@ def _sum_chunks(i, nc, sig, group, continuity, rho, acc, order, dv, drho, de, gr
     if hoop_sums is not None:
         for k in range(2):
             total = 0.0
-            for t in range(last + 1):
+            for t in range(wrote):
                 total += acc[t, i, HS + k]
             hoop_sums[o, k] = total
     total = 0.0
     largest = 0.0
-    for t in range(last + 1):
+    for t in range(wrote):
         total += acc[t, i, NN]
         largest = max(largest, acc[t, i, MU])
     nn[o] = int(total)
@@ -449,7 +441,7 @@ def _sum_chunks(i, nc, sig, group, continuity, rho, acc, order, dv, drho, de, gr
         for b in range(ngroups):
             for k in range(NSTATS):
                 total = 0.0
-                for t in range(last + 1):
+                for t in range(wrote):
                     total += acc[t, i, ST + NSTATS * b + k]
                 stats[o, b, k] = int(total)
 
@@ -482,7 +474,7 @@ def _kernel_sum_chunk(t, x, v, m, h, rho, p, sig, group, damage, kernel, lo, siz
     dim = len(nc)  # compile-time, as in pair_rates
     weights, objects, criterion = coupling.weights, coupling.objects, coupling.criterion
     nchunks = acc.shape[0]
-    begin, end_a = _chunk(t, nchunks, n)
+    begin, end_a = chunk(t, nchunks, n)
     buf = acc[t]
     for a in range(begin, n):
         buf[a, 0] = 0.0
@@ -534,12 +526,9 @@ def _kernel_sum_total(a, acc, order, rho_sum, nn):
     order."""
     n = acc.shape[1]
     nchunks = acc.shape[0]
-    last = 0
-    while last + 1 < nchunks and _chunk(last + 1, nchunks, n)[0] <= a:
-        last += 1
     total = 0.0
     count = 0.0
-    for t in range(last + 1):
+    for t in range(writers(a, nchunks, n)):
         total += acc[t, a, 0]
         count += acc[t, a, 1]
     i = order[a]

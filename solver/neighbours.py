@@ -136,6 +136,24 @@ def _axis_max(a, nc, axis):
     return out
 
 
+@njit(cache=True, inline="always")
+def chunk(t, nchunks, n):
+    """Positions ``[first, end)`` (cell order) of chunk t of a half-pair pass: the
+    particles cut into ``nchunks`` runs of consecutive positions, one per thread, each
+    visiting only the neighbours after its particles (``forces.py``)."""
+    return t * n // nchunks, (t + 1) * n // nchunks
+
+
+@njit(cache=True, inline="always")
+def writers(a, nchunks, n):
+    """How many chunks, the first ones, can have written position a's row of a half-pair
+    pass: those that begin at or before it."""
+    k = 1
+    while k < nchunks and chunk(k, nchunks, n)[0] <= a:
+        k += 1
+    return k
+
+
 #: Relative slack on search radii, so that round-off in the spans never drops a neighbour.
 _SLACK = 1.0 + 1e-12
 

@@ -462,7 +462,8 @@ class Simulation:
         ``(m / rho)^(1/dim)``, into ``out`` (the clumping check's measure)."""
         s = self.state
         cells = self._cells()  # h may have moved since the last pair pass
-        diagnostics.closest_pair_fraction(s.x, s.m, self.planar_density(), s.h, *cells, out)
+        diagnostics.closest_pair_fraction(s.x, s.m, self.planar_density(), s.h, *cells,
+                                          self._accumulators(len(s.m), 1), out)
 
     def _lap(self, phase, t0):
         """Add the time since ``t0`` to ``phase``; return now."""

@@ -157,11 +157,37 @@ def test_clumping_measure_is_one_on_a_lattice_and_zero_for_a_coincident_pair():
     x = np.stack(np.meshgrid(g, g, indexing="ij"), -1).reshape(-1, 2)
     m, rho, h = np.full(100, 0.02), np.full(100, 2.0), np.full(100, 0.15)  # (m/rho)^(1/2) = 0.1
     out = np.empty(100)
-    closest_pair_fraction(x, m, rho, h, *neighbours.build_cells(x, h), out)
+    closest_pair_fraction(x, m, rho, h, *neighbours.build_cells(x, h), np.empty((2, 100, 1)),
+                          out)
     np.testing.assert_allclose(out, 1.0, rtol=1e-12)
     x[1] = x[0] + [0.0, 1e-3]
-    closest_pair_fraction(x, m, rho, h, *neighbours.build_cells(x, h), out)
-    assert out[0] == pytest.approx(0.01) and out[1] == pytest.approx(0.01)
+    for chunks in (1, 2, 3, 7):  # each pair once, the minimum over any number of chunks
+        closest_pair_fraction(x, m, rho, h, *neighbours.build_cells(x, h),
+                              np.empty((chunks, 100, 1)), out)
+        assert out[0] == pytest.approx(0.01) and out[1] == pytest.approx(0.01)
+        np.testing.assert_allclose(np.delete(out, [0, 1]), 1.0, rtol=1e-12)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_clumping_measure_is_the_all_pairs_minimum_for_any_number_of_chunks(dim):
+    from solver.diagnostics import closest_pair_fraction
+
+    rng = np.random.default_rng(dim)
+    n = 400
+    x = rng.random((n, dim))
+    h = (0.05 if dim == 2 else 0.12) * (1.0 + rng.random(n))  # h varies twofold
+    m, rho = 1.0 + rng.random(n), 2.0 + rng.random(n)
+    d = (m / rho) ** (1.0 / dim)
+    r = np.linalg.norm(x[:, None] - x[None], axis=-1)
+    ratio = np.where((r < h[:, None] + h[None]) & ~np.eye(n, dtype=bool),
+                     r / (0.5 * (d[:, None] + d[None])), np.inf)
+    expected = ratio.min(axis=1)
+    assert np.isfinite(expected).all() and np.isinf(ratio).any()  # some pairs out of reach
+    out = np.empty(n)
+    for chunks in (1, 2, 5):
+        closest_pair_fraction(x, m, rho, h, *neighbours.build_cells(x, h),
+                              np.empty((chunks, n, 1)), out)
+        np.testing.assert_allclose(out, expected, rtol=1e-14)
 
 
 def test_jitter_is_seeded_bounded_and_keeps_regions():
