@@ -378,18 +378,21 @@ def main() -> None:
 
 
 def _print_limits(row, threads, machine_limits, baseline):
-    """The seed scene's pair pass against this machine's limits (``limits.py``), and with a
-    baseline, this tree's pair phase over the baseline's."""
+    """The seed scene's pair pass (2D, and 3D when measured) against this machine's limits
+    (``limits.py``), and with a baseline, this tree's pair phase over the baseline's."""
     import limits
 
-    for tag, flops, nbytes, unique in (("", limits.PAIR_FLOPS, limits.PAIR_BYTES, 0.5),
-                                       ("base ", limits.GATHER_FLOPS, limits.GATHER_BYTES, 1.0)):
-        r = row.get((tag, "solid"))
+    for tag, scene, flops, nbytes, unique in (
+            ("", "solid", limits.PAIR_FLOPS, limits.PAIR_BYTES, 0.5),
+            ("", "solid3d", limits.PAIR_FLOPS_3D, limits.PAIR_BYTES_3D, 0.5),
+            ("base ", "solid", limits.GATHER_FLOPS, limits.GATHER_BYTES, 1.0)):
+        r = row.get((tag, scene))
         if r is None:
             continue
         pairs = unique * r["pairs_per_s"] * r["s_per_step"] / r["phases_s_per_step"]["pairs"]
         f = limits.pair_fractions(machine_limits, pairs, threads, flops, nbytes)
-        print(f"{'':9} {threads:3d} {tag}pair phase: {pairs:.3g} pairs computed/s, "
+        label = "3D " if scene == "solid3d" else ""
+        print(f"{'':9} {threads:3d} {tag}{label}pair phase: {pairs:.3g} pairs computed/s, "
               f"{f['gflops']:.2f} GFLOP/s = {f['of_scalar_peak']:.1%} of scalar peak, "
               f"{f['of_simd_peak']:.1%} of SIMD peak; {f['of_bandwidth']:.1%} of memory "
               "bandwidth (upper bound)", flush=True)

@@ -43,6 +43,18 @@ PAIR_FLOPS = 105.5
 #: approaching pairs: 8.5 doubles each way, 136 bytes).
 PAIR_BYTES = 216.0
 
+#: The same for a pair of the 3D seed scene, term by term as above: distance and test 12,
+#: sqrt and 1/h 2, q 1, dW/dr 9, the gradient 3, dv and v.x 8, the viscosity 7.5, the
+#: stress sum and its weight 12, the pressure weight 1, the force 18 and its accumulations
+#: 12, the products 9 and v.grad 2, both work contractions 25, the shared viscous work 4,
+#: the energy accumulations 8, the areas 3, both velocity gradients 36: 1.64 times the 2D
+#: count.
+PAIR_FLOPS_3D = 172.5
+#: Its bytes: j's position, velocity (3 each), h, rho, sound speed, mass, sigma/rho^2 (6)
+#: and group (16 doubles, 128 bytes), and its accumulator row each way (momentum 3, energy
+#: 1, gradient 9, count 1, |mu| on approaching pairs: 14.5 doubles, 232 bytes).
+PAIR_BYTES_3D = 360.0
+
 #: The same for the gather form (before each pair was computed once), per pair as seen
 #: from one side (each pair twice): distance and test 9, sqrt and 1/h 2, q 1, dW/dr 9,
 #: gradient 2, dv and v.x 5, viscosity 7.5, stress sum 3, force 10, accumulation 2,
