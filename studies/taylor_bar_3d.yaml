@@ -4,7 +4,8 @@
 # two bars' groups welded (no coupling block; across the symmetry plane no pair went
 # into tension in the axisymmetric run, where factor 0 and welded give the same): 100 us
 # in about 7 minutes (AMD EPYC), stable, energy to 2.1e-5, final length 2.18 cm, foot's
-# contact face 0.68 cm and outline 0.71 cm (sphstudy.verify.taylor).
+# contact face 0.68 cm and outline 0.71 cm (sphstudy.verify.taylor). The foot is not
+# resolved here: at 12 per radius (spacing 0.02667, 27 minutes) it is 0.72 and 0.77 cm.
 title: Taylor bar, copper at 227 m/s, 3D
 units: cgs
 dimension: 3

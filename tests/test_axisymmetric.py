@@ -304,7 +304,9 @@ def taylor_bars():
 @pytest.mark.long
 def test_a_taylor_bar_keeps_its_3d_length_and_contact_face(taylor_bars):
     """The axisymmetric Taylor bar against the same bar in 3D: final length and the foot's
-    contact face (``foot_face``) within 3 %. (Measured: +2.3 % and +0.8 %.)"""
+    contact face (``foot_face``) within 3 %. (Measured: +2.3 % and +0.8 %. At 12 per
+    radius, not run here, the 3D foot is 6 % wider and the face agrees to -4.5 % only:
+    docs/choices.md, "Axisymmetric runs".)"""
     rz, solid = taylor_bars
     assert rz["length"] == pytest.approx(solid["length"], rel=0.03)
     assert rz["foot_face"] == pytest.approx(solid["foot_face"], rel=0.03)
