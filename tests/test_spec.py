@@ -493,6 +493,17 @@ def test_load_spec_yaml_syntax_error_gives_line_and_column(tmp_path):
     assert str(info.value).startswith(f"{path}: invalid YAML at line 3")
 
 
+def test_aliases_count_to_the_nesting_depth_at_exactly_its_limit():
+    """An alias adds its anchor's depth where it stands: a chain of aliases reaching
+    `MAX_DEPTH` levels (the top mapping, then one list a link) loads; one more is refused."""
+    def chain(levels):
+        return "a0: &a0 [1]\n" + "".join(f"a{i}: &a{i} [*a{i - 1}]\n"
+                                         for i in range(1, levels - 1))
+
+    assert load_yaml(chain(MAX_DEPTH), "s.yaml")["a0"] == [1]
+    assert "nesting deeper than" in _yaml_problem(chain(MAX_DEPTH + 1))
+
+
 @pytest.mark.parametrize("text, reason", [
     ("", "the file is empty"),
     ("- 1\n- 2\n", "got a list"),

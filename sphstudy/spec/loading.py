@@ -73,24 +73,42 @@ class SpecLoader(yaml.SafeLoader):
     def __init__(self, stream: str):
         super().__init__(stream)
         self._open: list[str | None] = []  # anchors of the collections being composed
+        self._deepest: list[int] = []  # the tallest child of each, in collections
+        self._height: dict[str, int] = {}  # an anchored collection's, aliases expanded
 
     def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
         """Refuse, as they are met, an alias to an open collection (a cycle) and a
-        collection nested deeper than `MAX_DEPTH`, before the recursion goes deeper."""
+        collection nested deeper than `MAX_DEPTH`, aliases expanded, before the recursion
+        goes deeper: a chain of 2000 merges stops at the 65th line, not after the last."""
         event = self.peek_event()
-        if isinstance(event, yaml.AliasEvent) and event.anchor in self._open:
-            raise yaml.composer.ComposerError(
-                None, None, f"alias *{event.anchor} lies inside the collection it names "
-                "(a recursive structure)", event.start_mark)
+        if isinstance(event, yaml.AliasEvent):
+            if event.anchor in self._open:
+                raise yaml.composer.ComposerError(
+                    None, None, f"alias *{event.anchor} lies inside the collection it names "
+                    "(a recursive structure)", event.start_mark)
+            self._taller(self._height.get(event.anchor, 0), event.start_mark)
         if not isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
             return super().compose_node(parent, index)
         if len(self._open) >= MAX_DEPTH:
             raise _too_deep(event.start_mark)
         self._open.append(event.anchor)
+        self._deepest.append(0)
         try:
-            return super().compose_node(parent, index)
+            node = super().compose_node(parent, index)
         finally:
             self._open.pop()
+            height = 1 + self._deepest.pop()
+        if event.anchor is not None:
+            self._height[event.anchor] = height
+        self._taller(height, event.start_mark)
+        return node
+
+    def _taller(self, height: int, mark: yaml.Mark) -> None:
+        """A child of the given height in the innermost open collection."""
+        if len(self._open) + height > MAX_DEPTH:
+            raise _too_deep(mark)
+        if self._deepest:
+            self._deepest[-1] = max(self._deepest[-1], height)
 
     def construct_yaml_int(self, node: yaml.ScalarNode) -> int:
         """An integer, refused beyond the range of a float (`0x` followed by a thousand
@@ -179,13 +197,12 @@ def load_yaml(text: str, source: str | None = None) -> Any:
 
 
 def _check_expansion(root: yaml.Node) -> None:
-    """Refuse a composed document that aliases make deeper than `MAX_DEPTH` or larger by
-    more than `MAX_ALIAS_NODES` nodes, before construction expands it.
+    """Refuse a composed document that aliases make larger by more than `MAX_ALIAS_NODES`
+    nodes, before construction expands it (`SpecLoader` has refused cycles and depth).
 
-    The composed tree is a DAG (`SpecLoader` refuses cycles); depth and expanded size
-    are found for each node once, walking it iteratively in post-order.
+    The composed tree is a DAG; the expanded size is found for each node once, walking it
+    iteratively in post-order.
     """
-    depth: dict[int, int] = {}
     size: dict[int, int] = {}
     stack: list[tuple[yaml.Node, bool]] = [(root, False)]
     while stack:
@@ -197,10 +214,7 @@ def _check_expansion(root: yaml.Node) -> None:
             stack.append((node, True))
             stack.extend((child, False) for child in children if id(child) not in size)
             continue
-        depth[id(node)] = 1 + max((depth[id(c)] for c in children), default=0)
         size[id(node)] = 1 + sum(size[id(c)] for c in children)
-        if depth[id(node)] > MAX_DEPTH + 1:  # + 1: scalars are a level of their own here
-            raise _too_deep(node.start_mark)
     added = size[id(root)] - len(size)
     if added > MAX_ALIAS_NODES:
         raise yaml.composer.ComposerError(
