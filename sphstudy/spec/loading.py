@@ -79,7 +79,7 @@ class SpecLoader(yaml.SafeLoader):
     def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
         """Refuse, as they are met, an alias to an open collection (a cycle) and a
         collection nested deeper than `MAX_DEPTH`, aliases expanded, before the recursion
-        goes deeper: a chain of 2000 merges stops at the 65th line, not after the last."""
+        goes deeper: a chain of 2000 merges stops at its 64th line, not after the last."""
         event = self.peek_event()
         if isinstance(event, yaml.AliasEvent):
             if event.anchor in self._open:
